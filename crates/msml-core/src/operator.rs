@@ -1,0 +1,299 @@
+//! The operator SDK: the [`Operator`] trait, its [`TaskContext`] and registration through `inventory`.
+//!
+//! An operator crate implements [`Operator`] for a unit struct and registers it with
+//! [`register_operator!`](crate::register_operator); the binary links the crate, the registry finds it by the
+//! alphabet name. See `docs/authoring-operators.md`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use crate::value::Value;
+
+/// What can go wrong inside an operator. The scheduler reports it with the task id and exits 2.
+#[derive(Debug, thiserror::Error)]
+pub enum OperatorError {
+    /// An input port is missing or holds the wrong kind of value.
+    #[error("input `{port}`: {message}")]
+    Input { port: String, message: String },
+    /// A parameter is missing, of the wrong kind or out of range.
+    #[error("parameter `{name}`: {message}")]
+    Param { name: String, message: String },
+    /// Reading or writing a file failed.
+    #[error("{path}: {message}")]
+    File { path: PathBuf, message: String },
+    /// The algorithm refused the data (e.g. a missing landmark), with a stable code such as `E201`.
+    #[error("{code}: {message}")]
+    Domain { code: &'static str, message: String },
+    /// The run was interrupted (Ctrl-C).
+    #[error("cancelled")]
+    Cancelled,
+}
+
+impl OperatorError {
+    /// Shorthand for a [`OperatorError::Domain`] error.
+    pub fn domain(code: &'static str, message: impl Into<String>) -> Self {
+        OperatorError::Domain { code, message: message.into() }
+    }
+    /// Shorthand for a [`OperatorError::File`] error.
+    pub fn file(path: impl Into<PathBuf>, message: impl std::fmt::Display) -> Self {
+        OperatorError::File { path: path.into(), message: message.to_string() }
+    }
+    /// Shorthand for a [`OperatorError::Param`] error.
+    pub fn param(name: impl Into<String>, message: impl Into<String>) -> Self {
+        OperatorError::Param { name: name.into(), message: message.into() }
+    }
+}
+
+/// A registered operator implementation. Stateless: one instance may run many tasks, possibly concurrently.
+pub trait Operator: Send + Sync + 'static {
+    /// Run one task: read inputs and parameters from `ctx`, write files to the paths `ctx` hands out, and
+    /// set every declared output with [`TaskContext::set_output`].
+    fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError>;
+}
+
+/// A link-time registration of an operator, collected with `inventory`.
+pub struct OperatorRegistration {
+    /// The alphabet name (`<msml:operator name=…>`), e.g. `vtkMarchingCube`.
+    pub name: &'static str,
+    /// Implementation version; part of every cache key, so bump it when results change.
+    pub version: &'static str,
+    /// Input ports that accept a [`Value::Series`] while it is still being produced (streaming consumers).
+    pub streaming_inputs: &'static [&'static str],
+    /// Constructor.
+    pub make: fn() -> Box<dyn Operator>,
+}
+
+inventory::collect!(OperatorRegistration);
+
+/// Register an operator type under its alphabet name:
+/// `msml_core::register_operator!("vtkMarchingCube", "1.0.0", MarchingCubes);`
+/// (the type must implement [`Operator`] and `Default`). An optional fourth argument lists streaming inputs.
+#[macro_export]
+macro_rules! register_operator {
+    ($name:expr, $version:expr, $ty:ty) => {
+        $crate::register_operator!($name, $version, $ty, &[]);
+    };
+    ($name:expr, $version:expr, $ty:ty, $streams:expr) => {
+        $crate::inventory::submit! {
+            $crate::operator::OperatorRegistration {
+                name: $name,
+                version: $version,
+                streaming_inputs: $streams,
+                make: || ::std::boxed::Box::new(<$ty as ::std::default::Default>::default()),
+            }
+        }
+    };
+}
+
+/// Find a registered operator by alphabet name.
+pub fn find_operator(name: &str) -> Option<&'static OperatorRegistration> {
+    inventory::iter::<OperatorRegistration>.into_iter().find(|r| r.name == name)
+}
+
+/// Every registered operator, sorted by name.
+pub fn registered_operators() -> Vec<&'static OperatorRegistration> {
+    let mut v: Vec<_> = inventory::iter::<OperatorRegistration>.into_iter().collect();
+    v.sort_by_key(|r| r.name);
+    v
+}
+
+/// Progress and log sink handed to a running task by the scheduler.
+pub trait TaskReporter: Send + Sync {
+    /// Fraction done in `[0, 1]`.
+    fn progress(&self, task_id: &str, fraction: f64);
+    /// One human-readable log line.
+    fn log(&self, task_id: &str, message: &str);
+    /// True once the user asked to stop (Ctrl-C); long loops should return [`OperatorError::Cancelled`].
+    fn cancelled(&self) -> bool;
+}
+
+/// A reporter that discards everything (tests, library use).
+pub struct SilentReporter;
+impl TaskReporter for SilentReporter {
+    fn progress(&self, _: &str, _: f64) {}
+    fn log(&self, _: &str, _: &str) {}
+    fn cancelled(&self) -> bool {
+        false
+    }
+}
+
+/// Everything a running task may touch: its bound inputs and parameters (already type-converted), the output
+/// folder, staged output paths and the reporter.
+///
+/// Invariant: an operator writes only to paths obtained from [`TaskContext::output_path`] or
+/// [`TaskContext::side_file`]; these are temporaries inside the output folder that the scheduler renames into
+/// place after the task succeeds, so a failed or interrupted task leaves no partial file.
+pub struct TaskContext<'a> {
+    task_id: &'a str,
+    inputs: &'a BTreeMap<String, Value>,
+    params: &'a BTreeMap<String, Value>,
+    /// Final output file per file-typed output port (from the target parameter, its default, or a generated name).
+    targets: &'a BTreeMap<String, PathBuf>,
+    out_dir: &'a Path,
+    reporter: &'a dyn TaskReporter,
+    outputs: BTreeMap<String, Value>,
+    /// Staged temporary → final path, renamed by the scheduler on success.
+    staged: Vec<(PathBuf, PathBuf)>,
+}
+
+impl<'a> TaskContext<'a> {
+    /// Build a context (used by the scheduler and by operator unit tests).
+    pub fn new(
+        task_id: &'a str,
+        inputs: &'a BTreeMap<String, Value>,
+        params: &'a BTreeMap<String, Value>,
+        targets: &'a BTreeMap<String, PathBuf>,
+        out_dir: &'a Path,
+        reporter: &'a dyn TaskReporter,
+    ) -> Self {
+        TaskContext { task_id, inputs, params, targets, out_dir, reporter, outputs: BTreeMap::new(), staged: Vec::new() }
+    }
+
+    /// The task id from the workflow.
+    pub fn task_id(&self) -> &str {
+        self.task_id
+    }
+    /// The run's output folder.
+    pub fn out_dir(&self) -> &Path {
+        self.out_dir
+    }
+
+    /// A bound input.
+    pub fn input(&self, port: &str) -> Result<&Value, OperatorError> {
+        self.inputs.get(port).ok_or_else(|| OperatorError::Input { port: port.into(), message: "not bound".into() })
+    }
+    /// A file-typed input's path.
+    pub fn input_path(&self, port: &str) -> Result<&Path, OperatorError> {
+        match self.input(port)? {
+            Value::File(p) => Ok(p),
+            other => Err(OperatorError::Input { port: port.into(), message: format!("expected a file, got {other:?}") }),
+        }
+    }
+    /// A list-of-floats input.
+    pub fn input_list_f64(&self, port: &str) -> Result<&[f64], OperatorError> {
+        match self.input(port)? {
+            Value::ListF(v) => Ok(v),
+            other => Err(OperatorError::Input { port: port.into(), message: format!("expected a float list, got {other:?}") }),
+        }
+    }
+
+    /// A parameter value, if bound (explicitly or by its declared default).
+    pub fn param(&self, name: &str) -> Option<&Value> {
+        self.params.get(name)
+    }
+    fn need(&self, name: &str) -> Result<&Value, OperatorError> {
+        self.param(name).ok_or_else(|| OperatorError::param(name, "not set and has no default"))
+    }
+    /// A float parameter (`int` values are widened).
+    pub fn param_f64(&self, name: &str) -> Result<f64, OperatorError> {
+        match self.need(name)? {
+            Value::Float(x) => Ok(*x),
+            Value::Int(x) => Ok(*x as f64),
+            Value::UInt(x) => Ok(*x as f64),
+            v => Err(OperatorError::param(name, format!("expected a number, got {v:?}"))),
+        }
+    }
+    /// An optional float parameter.
+    pub fn param_f64_or(&self, name: &str, default: f64) -> Result<f64, OperatorError> {
+        if self.param(name).is_some() { self.param_f64(name) } else { Ok(default) }
+    }
+    /// An integer parameter (floats with a fractional part are refused, never truncated).
+    pub fn param_i64(&self, name: &str) -> Result<i64, OperatorError> {
+        match self.need(name)? {
+            Value::Int(x) => Ok(*x),
+            Value::UInt(x) => i64::try_from(*x).map_err(|_| OperatorError::param(name, "too large")),
+            Value::Float(x) if x.fract() == 0.0 && x.is_finite() => Ok(*x as i64),
+            v => Err(OperatorError::param(name, format!("expected an integer, got {v:?}"))),
+        }
+    }
+    /// An optional integer parameter.
+    pub fn param_i64_or(&self, name: &str, default: i64) -> Result<i64, OperatorError> {
+        if self.param(name).is_some() { self.param_i64(name) } else { Ok(default) }
+    }
+    /// A boolean parameter.
+    pub fn param_bool(&self, name: &str) -> Result<bool, OperatorError> {
+        match self.need(name)? {
+            Value::Bool(b) => Ok(*b),
+            v => Err(OperatorError::param(name, format!("expected a bool, got {v:?}"))),
+        }
+    }
+    /// An optional boolean parameter.
+    pub fn param_bool_or(&self, name: &str, default: bool) -> Result<bool, OperatorError> {
+        if self.param(name).is_some() { self.param_bool(name) } else { Ok(default) }
+    }
+    /// A string parameter.
+    pub fn param_str(&self, name: &str) -> Result<&str, OperatorError> {
+        match self.need(name)? {
+            Value::Str(s) => Ok(s),
+            v => Err(OperatorError::param(name, format!("expected a string, got {v:?}"))),
+        }
+    }
+    /// A float-list parameter.
+    pub fn param_list_f64(&self, name: &str) -> Result<&[f64], OperatorError> {
+        match self.need(name)? {
+            Value::ListF(v) => Ok(v),
+            v => Err(OperatorError::param(name, format!("expected a float list, got {v:?}"))),
+        }
+    }
+
+    /// The staged path to write the file of output `port` to. Its extension is the final file's, so format
+    /// dispatch by extension works; the scheduler renames it into place after success.
+    pub fn output_path(&mut self, port: &str) -> Result<PathBuf, OperatorError> {
+        let fin = self
+            .targets
+            .get(port)
+            .cloned()
+            .ok_or_else(|| OperatorError::Input { port: port.into(), message: "is not a file output of this task".into() })?;
+        let staged = stage_path(&fin);
+        self.staged.push((staged.clone(), fin.clone()));
+        self.outputs.insert(port.to_string(), Value::File(fin));
+        Ok(staged)
+    }
+    /// The final path output `port` will have (for operators that must embed it in another file).
+    pub fn final_output_path(&self, port: &str) -> Option<&Path> {
+        self.targets.get(port).map(|p| p.as_path())
+    }
+    /// A staged path for an extra file `name` inside the output folder (e.g. a visualisation side file).
+    /// `name` must be a plain relative path without `..`.
+    pub fn side_file(&mut self, name: &str) -> Result<PathBuf, OperatorError> {
+        let rel = Path::new(name);
+        if rel.is_absolute() || rel.components().any(|c| matches!(c, std::path::Component::ParentDir)) {
+            return Err(OperatorError::file(name, "side file must stay inside the output folder"));
+        }
+        let fin = self.out_dir.join(rel);
+        let staged = stage_path(&fin);
+        self.staged.push((staged.clone(), fin));
+        Ok(staged)
+    }
+    /// Set a (non-file, or additional) output value.
+    pub fn set_output(&mut self, port: &str, value: Value) {
+        self.outputs.insert(port.to_string(), value);
+    }
+    /// Report progress in `[0, 1]`.
+    pub fn progress(&self, fraction: f64) {
+        self.reporter.progress(self.task_id, fraction.clamp(0.0, 1.0));
+    }
+    /// Log one line.
+    pub fn info(&self, message: &str) {
+        self.reporter.log(self.task_id, message);
+    }
+    /// Return `Err(Cancelled)` when the user interrupted the run.
+    pub fn check_cancelled(&self) -> Result<(), OperatorError> {
+        if self.reporter.cancelled() { Err(OperatorError::Cancelled) } else { Ok(()) }
+    }
+
+    /// Consume the context: the outputs set and the staged (temporary, final) file pairs.
+    pub fn finish(self) -> (BTreeMap<String, Value>, Vec<(PathBuf, PathBuf)>) {
+        (self.outputs, self.staged)
+    }
+}
+
+/// The temporary sibling of `fin` that a task writes first: `dir/.name.msml-tmp.ext` keeps the extension.
+pub fn stage_path(fin: &Path) -> PathBuf {
+    let name = fin.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let (stem, ext) = match name.rfind('.') {
+        Some(i) if i > 0 => (&name[..i], &name[i..]),
+        _ => (name.as_str(), ""),
+    };
+    fin.with_file_name(format!(".{stem}.msml-tmp{ext}"))
+}

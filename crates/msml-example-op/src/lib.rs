@@ -1,0 +1,1 @@
+//! msml-example-op (under construction).

@@ -1,0 +1,1 @@
+//! msml-fem (under construction).

@@ -1,0 +1,13 @@
+//! `msml-geom`: the common ground of every msml operator.
+//!
+//! * [`model`] — the data model: triangle surfaces (with polylines), tetrahedral meshes, mixed unstructured
+//!   grids, 3-D images and typed, named data arrays that keep their VTK type.
+//! * `io` — every file format, reader and writer side by side (VTK XML, legacy VTK, STL, AVS UCD `.inp`).
+//! * `query` — closest point on a surface, k nearest points, inside test, normals.
+//! * `validate` — mesh checks as a printable report.
+//!
+//! Units: coordinates are millimetres throughout msml; this crate does not rescale anything.
+
+pub mod model;
+
+pub use model::*;

@@ -1,0 +1,1 @@
+//! msml-hiflow3 (under construction).

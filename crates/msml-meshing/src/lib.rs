@@ -1,0 +1,1 @@
+//! msml-meshing (under construction).

@@ -1,0 +1,1 @@
+//! msml-mvr (under construction).

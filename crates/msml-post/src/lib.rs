@@ -1,0 +1,1 @@
+//! msml-post (under construction).

@@ -1,0 +1,4 @@
+//! The `msml` command-line interface (thin: parsing arguments and rendering diagnostics; all logic lives in crates).
+fn main() {
+    println!("msml (under construction)");
+}
