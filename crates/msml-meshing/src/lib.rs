@@ -1,1 +1,13 @@
-//! msml-meshing (under construction).
+//! `msml-meshing`: from an open annotated leaflet surface to a tetrahedral volume mesh.
+//!
+//! * [`voxelize`] — `SurfaceToVoxelDataOperator` (surface → smoothed marker image).
+//! * [`marching_cubes`] — `vtkMarchingCube` (image → closed, oriented iso-surface).
+//! * [`tetmesh`] — `CGALMeshVolumeFromSurface` / `SurfaceToVolumeMesh` (closed surface → tets).
+//! * [`extrude`] — `ExtrudeLeafletShell` (leaflet surface → layered prism-split shell).
+//! * [`convert`] — `ConvertVTKToVTU` (also registered as the VTK → VTU converter).
+
+pub mod convert;
+pub mod extrude;
+pub mod marching_cubes;
+pub mod tetmesh;
+pub mod voxelize;

@@ -1,0 +1,1 @@
+//! Spatial queries: closest point, k nearest neighbours, inside test, normals.

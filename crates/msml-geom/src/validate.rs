@@ -1,0 +1,1 @@
+//! Mesh validation as a printable report.

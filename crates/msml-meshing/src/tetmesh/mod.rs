@@ -1,0 +1,1 @@
+//! Tetrahedral volume meshing of closed surfaces (in progress).
