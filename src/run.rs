@@ -1,12 +1,307 @@
-//! `msml run` (owned by the execution back end).
+//! `msml run`: check a workflow, then execute its plan with the cached, parallel scheduler.
+//!
+//! Exit codes: 0 ok, 1 invalid input (diagnostics printed, nothing ran), 2 a task failed (the task and its
+//! cause are printed; finished results stay cached), 64 usage, 130 interrupted by Ctrl-C. The first Ctrl-C asks
+//! the run to stop: nothing new starts, running tasks stop at their next cancellation check (or finish), staged
+//! temporaries are deleted and the manifest is written. A second Ctrl-C exits at once; temporaries it leaves
+//! behind (`.name.msml-tmp.ext`) are deleted by the next run.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use msml_core::check::{check, CheckOptions};
+use msml_core::exec::{dry_run, run_plan, DryRunStatus, RunObserver, RunOptions, RunReport, EXIT_CANCELLED};
+use msml_core::manifest::{TaskEntry, TaskStatus};
+use msml_core::plan::{Plan, PlannedTask};
+
+/// Exit code for invalid input.
+const EXIT_INVALID: i32 = 1;
+/// Exit code for usage errors.
+const EXIT_USAGE: i32 = 64;
+
 /// Arguments of `msml run`.
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
     /// The `.msml.xml` file.
-    pub file: std::path::PathBuf,
+    pub file: PathBuf,
+    /// Output folder (default `out_<file stem>` in the current directory).
+    #[arg(short = 'o', long = "out", value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Tasks running at once (default: number of cores).
+    #[arg(short = 'j', long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Ignore the cache and run every task.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the plan (order, what is cached, what would run) and exit.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// Override a variable (`NAME=VALUE`) or a task parameter (`TASK.PARAM=VALUE`); repeatable.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Extra alphabet folder, layered over the embedded alphabet; repeatable.
+    #[arg(long = "alphabet", value_name = "DIR")]
+    pub alphabet: Vec<PathBuf>,
+    /// Exporter for the scene (default `hiflow3`).
+    #[arg(long, value_name = "NAME")]
+    pub exporter: Option<String>,
+    /// Treat advisory warnings (logical types, …) as errors.
+    #[arg(long)]
+    pub strict: bool,
+    /// Cache folder (default `OUT/.msml-cache`); several output folders may share one.
+    #[arg(long, value_name = "DIR")]
+    pub cache_dir: Option<PathBuf>,
 }
+
+/// `NAME=VALUE` pairs, or the offending argument.
+pub fn parse_sets(sets: &[String]) -> Result<Vec<(String, String)>, String> {
+    sets.iter()
+        .map(|s| match s.split_once('=') {
+            Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.to_string())),
+            _ => Err(s.clone()),
+        })
+        .collect()
+}
+
+/// `out_<stem>` where the stem drops `.msml.xml` (or `.xml`).
+pub fn default_out_dir(file: &Path) -> PathBuf {
+    let name = file.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = name
+        .strip_suffix(".msml.xml")
+        .or_else(|| name.strip_suffix(".xml"))
+        .map(str::to_string)
+        .unwrap_or_else(|| file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or(name.clone()));
+    PathBuf::from(format!("out_{stem}"))
+}
+
+/// Check `file` with the run's options; prints diagnostics. `Err(exit code)` when there is no plan.
+pub fn checked_plan(
+    file: &Path,
+    alphabet: &[PathBuf],
+    sets: Vec<(String, String)>,
+    exporter: Option<String>,
+    strict: bool,
+) -> Result<Plan, i32> {
+    let outcome = check(&CheckOptions {
+        file: file.to_path_buf(),
+        alphabet_dirs: alphabet.to_vec(),
+        embedded_alphabet: crate::embedded::embedded_alphabet(),
+        strict,
+        exporter,
+        sets,
+        is_implemented: None,
+    });
+    for d in &outcome.diagnostics {
+        eprintln!("{}", d.render());
+    }
+    match outcome.plan {
+        Some(p) if outcome.error_count() == 0 => Ok(p),
+        _ => {
+            eprintln!("msml run: {} error(s) in {}; nothing ran", outcome.error_count().max(1), file.display());
+            Err(EXIT_INVALID)
+        }
+    }
+}
+
+/// Install the Ctrl-C handler: the first press sets `cancel`, the second exits at once.
+pub fn install_ctrlc(cancel: Arc<AtomicBool>) {
+    let presses = AtomicUsize::new(0);
+    // Failing to install (e.g. a handler already set by a sweep) only loses graceful cancellation.
+    let _ = ctrlc::set_handler(move || {
+        if presses.fetch_add(1, Ordering::SeqCst) == 0 {
+            cancel.store(true, Ordering::SeqCst);
+            eprintln!("msml: interrupted — stopping running tasks (press Ctrl-C again to quit at once)");
+        } else {
+            std::process::exit(EXIT_CANCELLED);
+        }
+    });
+}
+
 /// Entry point of `msml run`; returns the process exit code.
-pub fn main(_args: RunArgs) -> i32 {
-    eprintln!("msml run: not built yet");
-    64
+pub fn main(args: RunArgs) -> i32 {
+    let sets = match parse_sets(&args.set) {
+        Ok(s) => s,
+        Err(bad) => {
+            eprintln!("msml run: --set expects NAME=VALUE, got `{bad}`");
+            return EXIT_USAGE;
+        }
+    };
+    if args.jobs == Some(0) {
+        eprintln!("msml run: --jobs must be at least 1");
+        return EXIT_USAGE;
+    }
+    let plan = match checked_plan(&args.file, &args.alphabet, sets, args.exporter.clone(), args.strict) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
+    let mut opts = RunOptions::new(args.out.clone().unwrap_or_else(|| default_out_dir(&args.file)));
+    if let Some(j) = args.jobs {
+        opts.jobs = j;
+    }
+    opts.force = args.force;
+    opts.cache_dir = args.cache_dir.clone();
+    opts.command = std::env::args().collect();
+
+    if args.dry_run {
+        print_dry_run(&plan, &opts);
+        return 0;
+    }
+    install_ctrlc(opts.cancel.clone());
+    let observer = Progress::new(&plan);
+    let report = match run_plan(&plan, &opts, &observer) {
+        Ok(r) => r,
+        Err(e) => {
+            observer.clear();
+            eprintln!("msml run: {e}");
+            return EXIT_INVALID;
+        }
+    };
+    observer.clear();
+    print_summary(&report);
+    report.exit_code()
+}
+
+/// Print the dry-run table: order, dependencies, prediction.
+pub fn print_dry_run(plan: &Plan, opts: &RunOptions) {
+    let entries = dry_run(plan, opts);
+    println!("plan for {} ({} tasks, output {}):", plan.file.display(), entries.len(), opts.out_dir.display());
+    let w = entries.iter().map(|e| e.id.len()).max().unwrap_or(0);
+    let (mut cached, mut run) = (0, 0);
+    for (n, e) in entries.iter().enumerate() {
+        let what = match &e.status {
+            DryRunStatus::Cached => {
+                cached += 1;
+                "cached".to_string()
+            }
+            DryRunStatus::WouldRun => {
+                run += 1;
+                "would run".to_string()
+            }
+            DryRunStatus::AfterUpstream => {
+                run += 1;
+                "would run (after upstream)".to_string()
+            }
+            DryRunStatus::Blocked(why) => {
+                run += 1;
+                format!("would run, but: {why}")
+            }
+        };
+        let deps = if e.deps.is_empty() { String::new() } else { format!(" <- {}", e.deps.join(", ")) };
+        println!("{:>3}. {:<w$}  {:<26} {}{}", n + 1, e.id, what, format!("{} {}", e.kind, e.operator), deps);
+    }
+    println!("{cached} cached, {run} would run");
+}
+
+pub(crate) fn print_summary(r: &RunReport) {
+    let m = &r.manifest;
+    let c = |s| r.count(s);
+    println!(
+        "msml run: {} tasks: {} ran, {} cached, {} failed, {} skipped in {:.2} s -> {}",
+        m.tasks.len(),
+        c(TaskStatus::Ran),
+        c(TaskStatus::Cached),
+        c(TaskStatus::Failed),
+        c(TaskStatus::Skipped),
+        m.seconds,
+        m.out_dir.join("manifest.json").display()
+    );
+    if r.cancelled {
+        eprintln!("msml run: interrupted; staged files removed, finished results kept in the cache");
+    }
+    for (id, cause) in r.failures() {
+        eprintln!("error: task `{id}` failed: {cause}");
+    }
+}
+
+/// Progress display: one bar per running task on a terminal, plain timestamped lines otherwise. Finished lines
+/// come in plan order (see [`RunObserver`]).
+pub(crate) struct Progress {
+    t0: Instant,
+    ids: Vec<String>,
+    tty: Option<Tty>,
+}
+
+struct Tty {
+    multi: indicatif::MultiProgress,
+    bars: Mutex<Vec<Option<indicatif::ProgressBar>>>,
+}
+
+impl Progress {
+    pub(crate) fn new(plan: &Plan) -> Self {
+        let tty = std::io::stderr()
+            .is_terminal()
+            .then(|| Tty { multi: indicatif::MultiProgress::new(), bars: Mutex::new(vec![None; plan.tasks.len()]) });
+        Progress { t0: Instant::now(), ids: plan.tasks.iter().map(|t| t.id.clone()).collect(), tty }
+    }
+    fn line(&self, s: String) {
+        match &self.tty {
+            Some(t) => {
+                let _ = t.multi.println(s);
+            }
+            None => eprintln!("{s}"),
+        }
+    }
+    pub(crate) fn clear(&self) {
+        if let Some(t) = &self.tty {
+            for b in t.bars.lock().unwrap().iter_mut().filter_map(Option::take) {
+                b.finish_and_clear();
+            }
+            let _ = t.multi.clear();
+        }
+    }
+}
+
+impl RunObserver for Progress {
+    fn task_started(&self, index: usize, task: &PlannedTask) {
+        if let Some(t) = &self.tty {
+            let style = indicatif::ProgressStyle::with_template(
+                "{spinner} {prefix:<24} [{bar:30}] {percent:>3}% {elapsed:>4} {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> ");
+            let b = t.multi.add(indicatif::ProgressBar::new(1000).with_style(style));
+            b.set_prefix(format!("{} ({})", task.id, task.operator));
+            b.enable_steady_tick(Duration::from_millis(120));
+            t.bars.lock().unwrap()[index] = Some(b);
+        }
+    }
+    fn task_progress(&self, index: usize, fraction: f64) {
+        if let Some(t) = &self.tty {
+            if let Some(b) = &t.bars.lock().unwrap()[index] {
+                b.set_position((fraction * 1000.0).round() as u64);
+            }
+        }
+    }
+    fn task_log(&self, index: usize, message: &str) {
+        if let Some(t) = &self.tty {
+            if let Some(b) = &t.bars.lock().unwrap()[index] {
+                b.set_message(message.to_string());
+            }
+        }
+    }
+    fn task_done(&self, index: usize, _status: TaskStatus) {
+        if let Some(t) = &self.tty {
+            if let Some(b) = t.bars.lock().unwrap()[index].take() {
+                b.finish_and_clear();
+            }
+        }
+    }
+    fn task_finished(&self, index: usize, e: &TaskEntry, log: &[String]) {
+        let now = self.t0.elapsed().as_secs_f64();
+        let what = match e.status {
+            TaskStatus::Ran => format!("ran     {} ({}) in {:.2} s", e.id, e.operator, e.seconds),
+            TaskStatus::Cached => format!("cached  {} ({})", e.id, e.operator),
+            TaskStatus::Failed => {
+                format!("FAILED  {} ({}): {}", e.id, e.operator, e.error.as_deref().unwrap_or("unknown cause"))
+            }
+            TaskStatus::Skipped => format!("skipped {}: {}", e.id, e.error.as_deref().unwrap_or("")),
+        };
+        self.line(format!("[{now:8.2}s] {what}"));
+        for l in log {
+            self.line(format!("            {}: {l}", self.ids[index]));
+        }
+    }
 }

@@ -5,15 +5,31 @@
 //! scheduler, the content-addressed cache and the manifest, and the operator SDK ([`operator`]).
 //! It knows no concrete operator and no file format beyond XML.
 
+pub mod alphabet;
+pub mod check;
+pub mod diag;
 pub mod exporter;
+pub mod features;
+pub mod model;
 pub mod operator;
 pub mod plan;
+pub mod refs;
 pub mod scene;
+pub mod types;
 pub mod value;
+pub mod xml;
+pub mod cache;
+pub mod exec;
+pub mod manifest;
+pub mod schedule;
+pub mod stream;
 
+pub use check::{check, load_alphabet, CheckOptions, CheckOutcome};
+pub use diag::{Diagnostic, Severity};
 pub use exporter::{ExportContext, Exporter, ExporterRegistration, FeatureSet};
 pub use operator::{Operator, OperatorError, OperatorRegistration, TaskContext};
-pub use plan::{Binding, Plan, PlannedTask, Span};
+pub use plan::{Binding, Plan, PlannedTask, Span, TaskKind};
+pub use types::ConverterRegistration;
 pub use value::Value;
 
 #[doc(hidden)]

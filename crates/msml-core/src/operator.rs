@@ -134,6 +134,34 @@ pub struct TaskContext<'a> {
     outputs: BTreeMap<String, Value>,
     /// Staged temporary → final path, renamed by the scheduler on success.
     staged: Vec<(PathBuf, PathBuf)>,
+    /// Streaming hooks of the scheduler (absent in unit tests and for non-streaming runs).
+    stream: Option<&'a dyn StreamHooks>,
+    /// Ports announced with [`TaskContext::announce_stream`], in announcement order.
+    announced: Vec<String>,
+}
+
+/// State of a task producing a stream, as seen by a streaming consumer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ProducerState {
+    /// Still writing steps.
+    Running,
+    /// Finished successfully: the completion marker is (or is about to be) on disk.
+    Done,
+    /// Failed or was cancelled: no further steps will come.
+    Failed,
+}
+
+/// A probe a [`crate::stream::SeriesWatcher`] polls to learn whether its producer is still alive.
+pub type ProducerProbe = std::sync::Arc<dyn Fn() -> ProducerState + Send + Sync>;
+
+/// How a running task talks to the scheduler about streams (see `docs/authoring-operators.md`, "Streaming").
+pub trait StreamHooks: Send + Sync {
+    /// Task `task_id` announced that output `port` will hold `value` (e.g. the `.pvd` index it is filling).
+    /// Downstream tasks that list the consuming input in `streaming_inputs` may now start.
+    fn announce(&self, task_id: &str, port: &str, value: &Value);
+    /// For a consumer: a probe of the producer behind input `port`, when that input is bound to a stream that
+    /// is still being produced; `None` when the input is complete (or not a stream).
+    fn producer_probe(&self, task_id: &str, port: &str) -> Option<ProducerProbe>;
 }
 
 impl<'a> TaskContext<'a> {
@@ -146,7 +174,33 @@ impl<'a> TaskContext<'a> {
         out_dir: &'a Path,
         reporter: &'a dyn TaskReporter,
     ) -> Self {
-        TaskContext { task_id, inputs, params, targets, out_dir, reporter, outputs: BTreeMap::new(), staged: Vec::new() }
+        TaskContext {
+            task_id,
+            inputs,
+            params,
+            targets,
+            out_dir,
+            reporter,
+            outputs: BTreeMap::new(),
+            staged: Vec::new(),
+            stream: None,
+            announced: Vec::new(),
+        }
+    }
+
+    /// Attach the scheduler's streaming hooks (used by the scheduler; operator tests normally do not need it).
+    pub fn with_stream_hooks(mut self, hooks: &'a dyn StreamHooks) -> Self {
+        self.stream = Some(hooks);
+        self
+    }
+
+    /// All bound inputs, by port.
+    pub fn inputs(&self) -> &BTreeMap<String, Value> {
+        self.inputs
+    }
+    /// All bound parameters, by name.
+    pub fn params(&self) -> &BTreeMap<String, Value> {
+        self.params
     }
 
     /// The task id from the workflow.
@@ -166,14 +220,64 @@ impl<'a> TaskContext<'a> {
     pub fn input_path(&self, port: &str) -> Result<&Path, OperatorError> {
         match self.input(port)? {
             Value::File(p) => Ok(p),
-            other => Err(OperatorError::Input { port: port.into(), message: format!("expected a file, got {other:?}") }),
+            other => {
+                Err(OperatorError::Input { port: port.into(), message: format!("expected a file, got {other:?}") })
+            }
         }
     }
     /// A list-of-floats input.
     pub fn input_list_f64(&self, port: &str) -> Result<&[f64], OperatorError> {
         match self.input(port)? {
             Value::ListF(v) => Ok(v),
-            other => Err(OperatorError::Input { port: port.into(), message: format!("expected a float list, got {other:?}") }),
+            other => Err(OperatorError::Input {
+                port: port.into(),
+                message: format!("expected a float list, got {other:?}"),
+            }),
+        }
+    }
+
+    /// An optional input (unbound optional ports are absent).
+    pub fn input_opt(&self, port: &str) -> Option<&Value> {
+        self.inputs.get(port)
+    }
+    /// A numeric input (`int` values are widened).
+    pub fn input_f64(&self, port: &str) -> Result<f64, OperatorError> {
+        match self.input(port)? {
+            Value::Float(x) => Ok(*x),
+            Value::Int(x) => Ok(*x as f64),
+            Value::UInt(x) => Ok(*x as f64),
+            other => {
+                Err(OperatorError::Input { port: port.into(), message: format!("expected a number, got {other:?}") })
+            }
+        }
+    }
+    /// A string input.
+    pub fn input_str(&self, port: &str) -> Result<&str, OperatorError> {
+        match self.input(port)? {
+            Value::Str(s) => Ok(s),
+            other => {
+                Err(OperatorError::Input { port: port.into(), message: format!("expected a string, got {other:?}") })
+            }
+        }
+    }
+    /// A list-of-integers input.
+    pub fn input_list_i64(&self, port: &str) -> Result<&[i64], OperatorError> {
+        match self.input(port)? {
+            Value::ListI(v) => Ok(v),
+            other => Err(OperatorError::Input {
+                port: port.into(),
+                message: format!("expected an integer list, got {other:?}"),
+            }),
+        }
+    }
+    /// A finished time series input (the files in step order). A single file counts as a one-step series.
+    pub fn input_series(&self, port: &str) -> Result<Vec<PathBuf>, OperatorError> {
+        match self.input(port)? {
+            Value::Series(v) => Ok(v.clone()),
+            Value::File(p) => Ok(vec![p.clone()]),
+            other => {
+                Err(OperatorError::Input { port: port.into(), message: format!("expected a series, got {other:?}") })
+            }
         }
     }
 
@@ -195,7 +299,11 @@ impl<'a> TaskContext<'a> {
     }
     /// An optional float parameter.
     pub fn param_f64_or(&self, name: &str, default: f64) -> Result<f64, OperatorError> {
-        if self.param(name).is_some() { self.param_f64(name) } else { Ok(default) }
+        if self.param(name).is_some() {
+            self.param_f64(name)
+        } else {
+            Ok(default)
+        }
     }
     /// An integer parameter (floats with a fractional part are refused, never truncated).
     pub fn param_i64(&self, name: &str) -> Result<i64, OperatorError> {
@@ -208,7 +316,11 @@ impl<'a> TaskContext<'a> {
     }
     /// An optional integer parameter.
     pub fn param_i64_or(&self, name: &str, default: i64) -> Result<i64, OperatorError> {
-        if self.param(name).is_some() { self.param_i64(name) } else { Ok(default) }
+        if self.param(name).is_some() {
+            self.param_i64(name)
+        } else {
+            Ok(default)
+        }
     }
     /// A boolean parameter.
     pub fn param_bool(&self, name: &str) -> Result<bool, OperatorError> {
@@ -219,7 +331,11 @@ impl<'a> TaskContext<'a> {
     }
     /// An optional boolean parameter.
     pub fn param_bool_or(&self, name: &str, default: bool) -> Result<bool, OperatorError> {
-        if self.param(name).is_some() { self.param_bool(name) } else { Ok(default) }
+        if self.param(name).is_some() {
+            self.param_bool(name)
+        } else {
+            Ok(default)
+        }
     }
     /// A string parameter.
     pub fn param_str(&self, name: &str) -> Result<&str, OperatorError> {
@@ -239,11 +355,10 @@ impl<'a> TaskContext<'a> {
     /// The staged path to write the file of output `port` to. Its extension is the final file's, so format
     /// dispatch by extension works; the scheduler renames it into place after success.
     pub fn output_path(&mut self, port: &str) -> Result<PathBuf, OperatorError> {
-        let fin = self
-            .targets
-            .get(port)
-            .cloned()
-            .ok_or_else(|| OperatorError::Input { port: port.into(), message: "is not a file output of this task".into() })?;
+        let fin = self.targets.get(port).cloned().ok_or_else(|| OperatorError::Input {
+            port: port.into(),
+            message: "is not a file output of this task".into(),
+        })?;
         let staged = stage_path(&fin);
         self.staged.push((staged.clone(), fin.clone()));
         self.outputs.insert(port.to_string(), Value::File(fin));
@@ -279,7 +394,55 @@ impl<'a> TaskContext<'a> {
     }
     /// Return `Err(Cancelled)` when the user interrupted the run.
     pub fn check_cancelled(&self) -> Result<(), OperatorError> {
-        if self.reporter.cancelled() { Err(OperatorError::Cancelled) } else { Ok(()) }
+        if self.reporter.cancelled() {
+            Err(OperatorError::Cancelled)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Streaming, producer side: announce early that output `port` will hold `value` (typically the final path
+    /// of the `.pvd` index or the step directory, see [`crate::stream::SeriesWriter`]). The value also becomes
+    /// the port's output unless [`TaskContext::set_output`] replaces it. Files of an announced stream are written
+    /// in place (atomically, one by one), not staged.
+    pub fn announce_stream(&mut self, port: &str, value: Value) {
+        self.outputs.insert(port.to_string(), value.clone());
+        if !self.announced.iter().any(|p| p == port) {
+            self.announced.push(port.to_string());
+        }
+        if let Some(h) = self.stream {
+            h.announce(self.task_id, port, &value);
+        }
+    }
+    /// Ports announced as streams so far.
+    pub fn announced_streams(&self) -> &[String] {
+        &self.announced
+    }
+    /// Streaming, consumer side: a watcher over input `port` that yields completed step files in order and ends
+    /// at the producer's completion marker. Works for a finished input too (the marker is already there, or the
+    /// value is a finished [`Value::Series`]). Polls every 50 ms and stops with an error on Ctrl-C.
+    pub fn watch_series(&self, port: &str) -> Result<crate::stream::SeriesWatcher, OperatorError> {
+        let value = self.input(port)?;
+        let probe = self.stream.and_then(|h| h.producer_probe(self.task_id, port));
+        let mut w = match value {
+            Value::Series(files) => crate::stream::SeriesWatcher::finished(files.clone()),
+            Value::File(p) => crate::stream::SeriesWatcher::new(p.clone()),
+            other => {
+                return Err(OperatorError::Input {
+                    port: port.into(),
+                    message: format!("expected a series index (.pvd or folder), got {other:?}"),
+                })
+            }
+        };
+        if let Some(p) = probe {
+            w = w.with_producer(p);
+        }
+        Ok(w)
+    }
+
+    /// True once the user asked to stop (Ctrl-C).
+    pub fn cancelled(&self) -> bool {
+        self.reporter.cancelled()
     }
 
     /// Consume the context: the outputs set and the staged (temporary, final) file pairs.

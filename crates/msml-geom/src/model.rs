@@ -250,6 +250,8 @@ pub enum CellKind {
     Pyramid,
     QuadraticTetra,
     QuadraticTriangle,
+    /// VTK_POLY_VERTEX: a vertex cell with several points (polydata `Verts` with more than one point).
+    PolyVertex,
 }
 
 impl CellKind {
@@ -267,6 +269,7 @@ impl CellKind {
             CellKind::Pyramid => 14,
             CellKind::QuadraticTriangle => 22,
             CellKind::QuadraticTetra => 24,
+            CellKind::PolyVertex => 2,
         }
     }
     /// Kind from a VTK cell type id.
@@ -283,15 +286,24 @@ impl CellKind {
             14 => CellKind::Pyramid,
             22 => CellKind::QuadraticTriangle,
             24 => CellKind::QuadraticTetra,
+            2 => CellKind::PolyVertex,
             _ => return None,
         })
     }
-    /// Fixed number of nodes, `None` for poly-lines.
+    /// Whether a cell of this kind may have `n` nodes (fixed count, ≥ 2 for poly-lines, ≥ 1 for poly-vertices).
+    pub fn accepts_node_count(self, n: usize) -> bool {
+        match self {
+            CellKind::PolyLine => n >= 2,
+            CellKind::PolyVertex => n >= 1,
+            k => k.node_count() == Some(n),
+        }
+    }
+    /// Fixed number of nodes, `None` for poly-lines and poly-vertices.
     pub fn node_count(self) -> Option<usize> {
         Some(match self {
             CellKind::Vertex => 1,
             CellKind::Line => 2,
-            CellKind::PolyLine => return None,
+            CellKind::PolyLine | CellKind::PolyVertex => return None,
             CellKind::Triangle => 3,
             CellKind::Quad => 4,
             CellKind::Tetra => 4,
@@ -382,4 +394,311 @@ pub enum Dataset {
     Unstructured(UnstructuredGrid),
     /// `.vti`, legacy `STRUCTURED_POINTS`.
     Image(ImageData),
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Conversions and helpers used by the readers and writers (added by the I/O side; names above are the contract).
+// ---------------------------------------------------------------------------------------------------------------
+
+impl ArrayValues {
+    /// The tuples `idx` (each `components` wide) in that order, same scalar type.
+    pub fn select_tuples(&self, components: usize, idx: &[usize]) -> ArrayValues {
+        let c = components.max(1);
+        macro_rules! pick {
+            ($v:expr, $variant:ident) => {{
+                let mut out = Vec::with_capacity(idx.len() * c);
+                for &i in idx {
+                    out.extend_from_slice(&$v[i * c..i * c + c]);
+                }
+                ArrayValues::$variant(out)
+            }};
+        }
+        match self {
+            ArrayValues::Int8(v) => pick!(v, Int8),
+            ArrayValues::UInt8(v) => pick!(v, UInt8),
+            ArrayValues::Int16(v) => pick!(v, Int16),
+            ArrayValues::UInt16(v) => pick!(v, UInt16),
+            ArrayValues::Int32(v) => pick!(v, Int32),
+            ArrayValues::UInt32(v) => pick!(v, UInt32),
+            ArrayValues::Int64(v) => pick!(v, Int64),
+            ArrayValues::UInt64(v) => pick!(v, UInt64),
+            ArrayValues::Float32(v) => pick!(v, Float32),
+            ArrayValues::Float64(v) => pick!(v, Float64),
+        }
+    }
+    /// Append `other` when it has the same scalar type; returns `false` (and leaves `self` alone) otherwise.
+    pub fn append(&mut self, other: &ArrayValues) -> bool {
+        match (self, other) {
+            (ArrayValues::Int8(a), ArrayValues::Int8(b)) => a.extend_from_slice(b),
+            (ArrayValues::UInt8(a), ArrayValues::UInt8(b)) => a.extend_from_slice(b),
+            (ArrayValues::Int16(a), ArrayValues::Int16(b)) => a.extend_from_slice(b),
+            (ArrayValues::UInt16(a), ArrayValues::UInt16(b)) => a.extend_from_slice(b),
+            (ArrayValues::Int32(a), ArrayValues::Int32(b)) => a.extend_from_slice(b),
+            (ArrayValues::UInt32(a), ArrayValues::UInt32(b)) => a.extend_from_slice(b),
+            (ArrayValues::Int64(a), ArrayValues::Int64(b)) => a.extend_from_slice(b),
+            (ArrayValues::UInt64(a), ArrayValues::UInt64(b)) => a.extend_from_slice(b),
+            (ArrayValues::Float32(a), ArrayValues::Float32(b)) => a.extend_from_slice(b),
+            (ArrayValues::Float64(a), ArrayValues::Float64(b)) => a.extend_from_slice(b),
+            _ => return false,
+        }
+        true
+    }
+    /// An empty array of scalar type `t`.
+    pub fn empty(t: ScalarType) -> ArrayValues {
+        match t {
+            ScalarType::Int8 => ArrayValues::Int8(Vec::new()),
+            ScalarType::UInt8 => ArrayValues::UInt8(Vec::new()),
+            ScalarType::Int16 => ArrayValues::Int16(Vec::new()),
+            ScalarType::UInt16 => ArrayValues::UInt16(Vec::new()),
+            ScalarType::Int32 => ArrayValues::Int32(Vec::new()),
+            ScalarType::UInt32 => ArrayValues::UInt32(Vec::new()),
+            ScalarType::Int64 => ArrayValues::Int64(Vec::new()),
+            ScalarType::UInt64 => ArrayValues::UInt64(Vec::new()),
+            ScalarType::Float32 => ArrayValues::Float32(Vec::new()),
+            ScalarType::Float64 => ArrayValues::Float64(Vec::new()),
+        }
+    }
+}
+
+impl ScalarType {
+    /// Type from the VTK XML `type=` spelling (also accepts the legacy aliases `Int`/`Float`… not used by VTK).
+    pub fn from_vtk_name(s: &str) -> Option<ScalarType> {
+        Some(match s {
+            "Int8" | "Char" => ScalarType::Int8,
+            "UInt8" => ScalarType::UInt8,
+            "Int16" => ScalarType::Int16,
+            "UInt16" => ScalarType::UInt16,
+            "Int32" => ScalarType::Int32,
+            "UInt32" => ScalarType::UInt32,
+            "Int64" => ScalarType::Int64,
+            "UInt64" => ScalarType::UInt64,
+            "Float32" => ScalarType::Float32,
+            "Float64" => ScalarType::Float64,
+            _ => return None,
+        })
+    }
+}
+
+impl Attributes {
+    /// The tuples `idx` of every array, in that order (used to reorder or filter cell data).
+    pub fn select_tuples(&self, idx: &[usize]) -> Attributes {
+        Attributes {
+            arrays: self
+                .arrays
+                .iter()
+                .map(|a| DataArray {
+                    name: a.name.clone(),
+                    components: a.components,
+                    values: a.values.select_tuples(a.components, idx),
+                })
+                .collect(),
+        }
+    }
+}
+
+/// A cell that a conversion cannot take (e.g. a triangle in a grid converted to a [`TetMesh`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct UnexpectedCell {
+    /// Index of the cell in the grid.
+    pub index: usize,
+    /// Its kind.
+    pub kind: CellKind,
+}
+
+impl std::fmt::Display for UnexpectedCell {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "cell {} is a {:?}", self.index, self.kind)
+    }
+}
+
+impl TetMesh {
+    /// The mesh as an unstructured grid of `Tetra` cells (arrays copied unchanged).
+    pub fn to_grid(&self) -> UnstructuredGrid {
+        UnstructuredGrid {
+            points: self.points.clone(),
+            kinds: vec![CellKind::Tetra; self.tets.len()],
+            offsets: (0..=self.tets.len()).map(|i| 4 * i).collect(),
+            connectivity: self.tets.iter().flatten().copied().collect(),
+            point_data: self.point_data.clone(),
+            cell_data: self.cell_data.clone(),
+            coord_type: self.coord_type,
+        }
+    }
+}
+
+impl From<TetMesh> for UnstructuredGrid {
+    fn from(m: TetMesh) -> Self {
+        let mut g = UnstructuredGrid {
+            kinds: vec![CellKind::Tetra; m.tets.len()],
+            offsets: (0..=m.tets.len()).map(|i| 4 * i).collect(),
+            connectivity: m.tets.iter().flatten().copied().collect(),
+            ..Default::default()
+        };
+        g.points = m.points;
+        g.point_data = m.point_data;
+        g.cell_data = m.cell_data;
+        g.coord_type = m.coord_type;
+        g
+    }
+}
+
+impl TriSurface {
+    /// The surface as an unstructured grid: verts (`Vertex`), lines (`Line` for 2 points, else `PolyLine`), then
+    /// triangles — the VTK polydata cell order, so cell data carries over unchanged. Multi-point vertex cells
+    /// become `PolyVertex`.
+    pub fn to_grid(&self) -> UnstructuredGrid {
+        let mut g = UnstructuredGrid {
+            points: self.points.clone(),
+            point_data: self.point_data.clone(),
+            cell_data: self.cell_data.clone(),
+            coord_type: self.coord_type,
+            offsets: vec![0],
+            ..Default::default()
+        };
+        for v in &self.verts {
+            g.push_cell(if v.len() == 1 { CellKind::Vertex } else { CellKind::PolyVertex }, v);
+        }
+        for l in &self.lines {
+            g.push_cell(if l.len() == 2 { CellKind::Line } else { CellKind::PolyLine }, l);
+        }
+        for t in &self.triangles {
+            g.push_cell(CellKind::Triangle, t);
+        }
+        g
+    }
+}
+
+impl UnstructuredGrid {
+    /// Check that every tuple of every array fits the point/cell counts and every index is in range.
+    /// Returns a description of the first problem.
+    pub fn check_consistency(&self) -> Result<(), String> {
+        let n = self.points.len();
+        if self.kinds.is_empty() && self.offsets.len() <= 1 {
+            // no cells; offsets may be [] or [0]
+        } else if self.offsets.len() != self.kinds.len() + 1 {
+            return Err(format!("{} cells but {} offsets (need cells+1)", self.kinds.len(), self.offsets.len()));
+        }
+        if let Some(&last) = self.offsets.last() {
+            if last != self.connectivity.len() {
+                return Err(format!("last offset {last} != connectivity length {}", self.connectivity.len()));
+            }
+        }
+        for w in self.offsets.windows(2) {
+            if w[1] < w[0] {
+                return Err("offsets decrease".into());
+            }
+        }
+        if let Some((i, &p)) = self.connectivity.iter().enumerate().find(|(_, &p)| p as usize >= n) {
+            return Err(format!("connectivity entry {i} is point {p}, but there are only {n} points"));
+        }
+        check_attrs(&self.point_data, n, "point")?;
+        check_attrs(&self.cell_data, self.kinds.len(), "cell")
+    }
+
+    /// The tetrahedra as a [`TetMesh`]. Other cells are an error, unless `skip_other_cells`, in which case they are
+    /// dropped together with their cell-data tuples.
+    pub fn to_tet_mesh(&self, skip_other_cells: bool) -> Result<TetMesh, UnexpectedCell> {
+        let mut keep = Vec::with_capacity(self.kinds.len());
+        let mut tets = Vec::with_capacity(self.kinds.len());
+        for (i, &k) in self.kinds.iter().enumerate() {
+            if k == CellKind::Tetra {
+                let c = self.cell(i);
+                tets.push([c[0], c[1], c[2], c[3]]);
+                keep.push(i);
+            } else if !skip_other_cells {
+                return Err(UnexpectedCell { index: i, kind: k });
+            }
+        }
+        let cell_data =
+            if keep.len() == self.kinds.len() { self.cell_data.clone() } else { self.cell_data.select_tuples(&keep) };
+        Ok(TetMesh {
+            points: self.points.clone(),
+            tets,
+            point_data: self.point_data.clone(),
+            cell_data,
+            coord_type: self.coord_type,
+        })
+    }
+
+    /// The grid as a polydata surface: `Vertex`/`PolyVertex` → verts, `Line`/`PolyLine` → lines, `Triangle` → triangles,
+    /// `Quad` → two triangles (0,1,2),(0,2,3) sharing the quad's cell data. Cell data is reordered to the polydata
+    /// order (verts, lines, triangles). Volume cells are an error.
+    pub fn to_surface(&self) -> Result<TriSurface, UnexpectedCell> {
+        let mut s = TriSurface {
+            points: self.points.clone(),
+            point_data: self.point_data.clone(),
+            coord_type: self.coord_type,
+            ..Default::default()
+        };
+        let (mut vi, mut li, mut ti) = (Vec::new(), Vec::new(), Vec::new());
+        for (i, &k) in self.kinds.iter().enumerate() {
+            let c = self.cell(i);
+            match k {
+                CellKind::Vertex | CellKind::PolyVertex => {
+                    s.verts.push(c.to_vec());
+                    vi.push(i);
+                }
+                CellKind::Line | CellKind::PolyLine => {
+                    s.lines.push(c.to_vec());
+                    li.push(i);
+                }
+                CellKind::Triangle => {
+                    s.triangles.push([c[0], c[1], c[2]]);
+                    ti.push(i);
+                }
+                CellKind::Quad => {
+                    s.triangles.push([c[0], c[1], c[2]]);
+                    s.triangles.push([c[0], c[2], c[3]]);
+                    ti.push(i);
+                    ti.push(i);
+                }
+                _ => return Err(UnexpectedCell { index: i, kind: k }),
+            }
+        }
+        let order: Vec<usize> = vi.into_iter().chain(li).chain(ti).collect();
+        let identity = order.len() == self.kinds.len() && order.iter().enumerate().all(|(a, &b)| a == b);
+        s.cell_data = if identity { self.cell_data.clone() } else { self.cell_data.select_tuples(&order) };
+        Ok(s)
+    }
+}
+
+fn check_attrs(a: &Attributes, n: usize, what: &str) -> Result<(), String> {
+    for arr in &a.arrays {
+        if arr.components == 0 || arr.values.len() != n * arr.components {
+            return Err(format!(
+                "{what} array '{}' has {} values, expected {} ({n} tuples × {} components)",
+                arr.name,
+                arr.values.len(),
+                n * arr.components.max(1),
+                arr.components
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl TriSurface {
+    /// Number of polydata cells (verts + lines + triangles), the cell-data tuple count.
+    pub fn num_cells(&self) -> usize {
+        self.verts.len() + self.lines.len() + self.triangles.len()
+    }
+}
+
+impl Dataset {
+    /// A short name of the variant for messages (`polydata`, `unstructured grid`, `image`).
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Dataset::PolyData(_) => "polydata",
+            Dataset::Unstructured(_) => "unstructured grid",
+            Dataset::Image(_) => "image",
+        }
+    }
+    /// Number of points (voxels for images).
+    pub fn num_points(&self) -> usize {
+        match self {
+            Dataset::PolyData(s) => s.points.len(),
+            Dataset::Unstructured(g) => g.points.len(),
+            Dataset::Image(i) => i.num_voxels(),
+        }
+    }
 }

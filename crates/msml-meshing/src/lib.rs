@@ -8,6 +8,8 @@
 
 pub mod convert;
 pub mod extrude;
+mod geomio;
 pub mod marching_cubes;
+pub mod surface_metrics;
 pub mod tetmesh;
 pub mod voxelize;

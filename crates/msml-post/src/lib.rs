@@ -1,1 +1,12 @@
-//! msml-post (under construction).
+//! `msml-post`: what the surgeon looks at.
+//!
+//! * [`stress`] — strain, von Mises and principal stress on P1/P2 tetrahedral results.
+//! * [`process`] — one result file → the deformed mesh with stress arrays and its summary figures.
+//! * [`render`], [`picture`] — a small software rasteriser; valve pictures with a colour bar; time plots.
+//! * [`ops`] — the registered operators `vonMisesStressComputation_mvrPostProcessingAnalytics` and `RenderValve`.
+
+pub mod ops;
+pub mod picture;
+pub mod process;
+pub mod render;
+pub mod stress;

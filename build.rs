@@ -1,0 +1,21 @@
+//! Embeds every `alphabet/*.xml` file into the binary (`EMBEDDED_ALPHABET` in `src/embedded.rs`).
+use std::path::PathBuf;
+
+fn main() {
+    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let dir = root.join("alphabet");
+    println!("cargo:rerun-if-changed={}", dir.display());
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "xml")).collect())
+        .unwrap_or_default();
+    files.sort();
+    let mut out = String::from("/// Every `alphabet/*.xml` file: (file name, contents), sorted by name.\npub static EMBEDDED_ALPHABET: &[(&str, &str)] = &[\n");
+    for f in &files {
+        println!("cargo:rerun-if-changed={}", f.display());
+        let name = f.file_name().expect("file has a name").to_string_lossy();
+        out.push_str(&format!("    ({:?}, include_str!({:?})),\n", name, f.display().to_string()));
+    }
+    out.push_str("];\n");
+    let dest = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("embedded_alphabet.rs");
+    std::fs::write(dest, out).expect("write embedded_alphabet.rs");
+}

@@ -1,0 +1,454 @@
+//! The content-addressed task cache.
+//!
+//! A task's key is the blake3 digest of: node kind, operator (or converter/exporter) name and registered version,
+//! every input and parameter value in canonical form — a file contributes its path (relative to the output
+//! folder when inside it, so several output folders can share one cache) **and its content digest** — and the
+//! task's output target paths (relative to the output folder). Because upstream files enter by content, a task
+//! whose upstream reran but produced identical bytes stays cached.
+//!
+//! Layout of a cache folder (default `OUT/.msml-cache`, shareable between runs and output folders):
+//! `tasks/<key>.json` — one [`CacheRecord`] per successful task (written atomically, after success only);
+//! `objects/<digest>` — a hard link (or copy) of each output file, so an output deleted from an output folder,
+//! or a sweep scenario in another output folder, can be restored without rerunning. A record is valid only while
+//! every recorded output exists with its recorded digest, or can be restored byte-exactly from `objects/`.
+//! Concurrent writers are safe: every write goes to a unique temporary and is renamed into place, and equal keys
+//! imply equal content.
+
+use std::collections::BTreeMap;
+use std::io;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+use std::time::SystemTime;
+
+use crate::value::Value;
+
+/// Version of the key and record layout; part of every key.
+pub const CACHE_FORMAT: &str = "msml-cache-v1";
+
+/// Errors of the cache itself (never fatal to a run: a broken record is treated as a miss).
+#[derive(Debug, thiserror::Error)]
+pub enum CacheError {
+    /// A file could not be read or written.
+    #[error("E320: {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: io::Error,
+    },
+}
+
+fn io_err(path: &Path) -> impl FnOnce(io::Error) -> CacheError + '_ {
+    move |source| CacheError::Io { path: path.to_path_buf(), source }
+}
+
+/// blake3 of a file's bytes, hex.
+pub fn digest_file(path: &Path) -> io::Result<String> {
+    let mut h = blake3::Hasher::new();
+    let f = std::fs::File::open(path)?;
+    h.update_reader(f)?;
+    Ok(h.finalize().to_hex().to_string())
+}
+
+/// blake3 of a file, or of a folder: the sorted list of (relative name, file digest), recursively.
+pub fn digest_path(path: &Path) -> io::Result<String> {
+    if path.is_dir() {
+        let mut entries = Vec::new();
+        collect_files(path, path, &mut entries)?;
+        entries.sort();
+        let mut h = blake3::Hasher::new();
+        h.update(b"dir\0");
+        for (rel, abs) in entries {
+            h.update(rel.as_bytes());
+            h.update(b"\0");
+            h.update(digest_file(&abs)?.as_bytes());
+            h.update(b"\0");
+        }
+        Ok(h.finalize().to_hex().to_string())
+    } else {
+        digest_file(path)
+    }
+}
+
+fn collect_files(root: &Path, dir: &Path, out: &mut Vec<(String, PathBuf)>) -> io::Result<()> {
+    for e in std::fs::read_dir(dir)? {
+        let e = e?;
+        let p = e.path();
+        if p.is_dir() {
+            collect_files(root, &p, out)?;
+        } else {
+            let rel = p.strip_prefix(root).unwrap_or(&p).to_string_lossy().replace('\\', "/");
+            out.push((rel, p));
+        }
+    }
+    Ok(())
+}
+
+/// Memoised file digests for one run, invalidated by size and modification time (so a file rewritten during
+/// the run is hashed again).
+#[derive(Default)]
+pub struct DigestMemo {
+    map: Mutex<BTreeMap<PathBuf, (u64, Option<SystemTime>, String)>>,
+}
+
+impl DigestMemo {
+    /// The digest of `path` (file or folder).
+    pub fn digest(&self, path: &Path) -> io::Result<String> {
+        let meta = std::fs::metadata(path)?;
+        if meta.is_dir() {
+            return digest_path(path);
+        }
+        let stamp = (meta.len(), meta.modified().ok());
+        if let Some((len, mtime, d)) = self.map.lock().unwrap().get(path) {
+            if (*len, *mtime) == stamp {
+                return Ok(d.clone());
+            }
+        }
+        let d = digest_file(path)?;
+        self.map.lock().unwrap().insert(path.to_path_buf(), (stamp.0, stamp.1, d.clone()));
+        Ok(d)
+    }
+    /// Record a digest computed elsewhere (outputs hashed right after a task).
+    pub fn remember(&self, path: &Path, digest: &str) {
+        if let Ok(meta) = std::fs::metadata(path) {
+            if meta.is_file() {
+                self.map.lock().unwrap().insert(path.to_path_buf(), (meta.len(), meta.modified().ok(), digest.into()));
+            }
+        }
+    }
+}
+
+/// A path as stored in keys and records: relative (with `/`) when inside the output folder, absolute otherwise.
+pub fn portable_path(path: &Path, out_dir: &Path) -> String {
+    match path.strip_prefix(out_dir) {
+        Ok(rel) => rel.to_string_lossy().replace('\\', "/"),
+        Err(_) => path.to_string_lossy().into_owned(),
+    }
+}
+
+/// Inverse of [`portable_path`].
+pub fn resolve_portable(path: &str, out_dir: &Path) -> PathBuf {
+    let p = Path::new(path);
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        out_dir.join(p)
+    }
+}
+
+/// The canonical JSON form of a value for cache keys and the manifest: files become
+/// `{"type":"File","path":…,"blake3":…}` (content digest), series a list of those, everything else its serde form.
+pub fn canonical_value(v: &Value, out_dir: &Path, memo: &DigestMemo) -> io::Result<serde_json::Value> {
+    let file = |p: &Path| -> io::Result<serde_json::Value> {
+        let d = memo.digest(p).map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", p.display())))?;
+        Ok(serde_json::json!({ "type": "File", "path": portable_path(p, out_dir), "blake3": d }))
+    };
+    Ok(match v {
+        Value::File(p) => file(p)?,
+        Value::Series(ps) => {
+            let items: io::Result<Vec<_>> = ps.iter().map(|p| file(p)).collect();
+            serde_json::json!({ "type": "Series", "files": items? })
+        }
+        other => serde_json::to_value(other).map_err(io::Error::other)?,
+    })
+}
+
+/// blake3 of a canonical JSON value, hex (the digest the manifest shows for a non-file input).
+pub fn digest_json(v: &serde_json::Value) -> String {
+    blake3::hash(v.to_string().as_bytes()).to_hex().to_string()
+}
+
+/// Incremental construction of a task key from length-prefixed fields (no ambiguity between fields).
+pub struct KeyBuilder(blake3::Hasher);
+
+impl KeyBuilder {
+    /// Start a key for node `kind` running `name` at `version`.
+    pub fn new(kind: &str, name: &str, version: &str) -> Self {
+        let mut k = KeyBuilder(blake3::Hasher::new());
+        k.text(CACHE_FORMAT);
+        k.text(kind);
+        k.text(name);
+        k.text(version);
+        k
+    }
+    /// Add a text field.
+    pub fn text(&mut self, s: &str) {
+        self.0.update(&(s.len() as u64).to_le_bytes());
+        self.0.update(s.as_bytes());
+    }
+    /// Add a named canonical JSON field.
+    pub fn field(&mut self, name: &str, v: &serde_json::Value) {
+        self.text(name);
+        self.text(&v.to_string());
+    }
+    /// The key, hex.
+    pub fn finish(self) -> String {
+        self.0.finalize().to_hex().to_string()
+    }
+}
+
+/// One output file recorded in a [`CacheRecord`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RecordedFile {
+    /// Portable path (see [`portable_path`]).
+    pub path: String,
+    /// Content digest (file or folder).
+    pub blake3: String,
+    /// Whether it is a folder (folders are verified but not kept in `objects/`).
+    #[serde(default)]
+    pub dir: bool,
+}
+
+/// What a successful task produced, stored under its key.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CacheRecord {
+    /// Layout version.
+    pub format: String,
+    /// The key.
+    pub key: String,
+    /// Task id of the run that wrote it (informative only; not part of the key).
+    pub task_id: String,
+    /// Operator, converter or exporter name.
+    pub operator: String,
+    /// Registered version.
+    pub version: String,
+    /// Output values with portable paths (relative = inside the output folder).
+    pub outputs: BTreeMap<String, Value>,
+    /// Every output file with its digest.
+    pub files: Vec<RecordedFile>,
+}
+
+/// Rewrite every file path in `v` with `f`.
+pub fn map_paths(v: &Value, f: &dyn Fn(&Path) -> PathBuf) -> Value {
+    match v {
+        Value::File(p) => Value::File(f(p)),
+        Value::Series(ps) => Value::Series(ps.iter().map(|p| f(p)).collect()),
+        other => other.clone(),
+    }
+}
+
+/// Every file path mentioned by a value.
+pub fn value_paths(v: &Value) -> Vec<&Path> {
+    match v {
+        Value::File(p) => vec![p.as_path()],
+        Value::Series(ps) => ps.iter().map(|p| p.as_path()).collect(),
+        _ => Vec::new(),
+    }
+}
+
+static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// A unique temporary sibling for atomic writes by several threads or processes.
+fn unique_tmp(fin: &Path) -> PathBuf {
+    let n = TMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+    let name = fin.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    fin.with_file_name(format!(".{name}.{}.{n}.tmp", std::process::id()))
+}
+
+/// Write `bytes` to `path` atomically (unique temporary + rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CacheError> {
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d).map_err(io_err(d))?;
+    }
+    let tmp = unique_tmp(path);
+    std::fs::write(&tmp, bytes).map_err(io_err(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        CacheError::Io { path: path.to_path_buf(), source: e }
+    })
+}
+
+/// A cache folder (see the module docs for the layout).
+#[derive(Debug, Clone)]
+pub struct CacheStore {
+    dir: PathBuf,
+}
+
+impl CacheStore {
+    /// Open (and create) the cache folder `dir`.
+    pub fn open(dir: impl Into<PathBuf>) -> Result<Self, CacheError> {
+        let dir = dir.into();
+        for sub in ["tasks", "objects"] {
+            let d = dir.join(sub);
+            std::fs::create_dir_all(&d).map_err(io_err(&d))?;
+        }
+        Ok(CacheStore { dir })
+    }
+    /// A handle on `dir` that creates nothing (dry runs); a missing folder simply has no records.
+    pub fn existing(dir: impl Into<PathBuf>) -> Self {
+        CacheStore { dir: dir.into() }
+    }
+    /// The folder.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+    fn record_path(&self, key: &str) -> PathBuf {
+        self.dir.join("tasks").join(format!("{key}.json"))
+    }
+    fn object_path(&self, digest: &str) -> PathBuf {
+        self.dir.join("objects").join(digest)
+    }
+
+    /// The record stored under `key`, if any and readable.
+    pub fn load(&self, key: &str) -> Option<CacheRecord> {
+        let bytes = std::fs::read(self.record_path(key)).ok()?;
+        let rec: CacheRecord = serde_json::from_slice(&bytes).ok()?;
+        (rec.format == CACHE_FORMAT && rec.key == key).then_some(rec)
+    }
+
+    /// Store a record (after the task succeeded and its outputs are in place) and keep its output files in
+    /// `objects/`.
+    pub fn store(&self, rec: &CacheRecord, out_dir: &Path) -> Result<(), CacheError> {
+        for f in rec.files.iter().filter(|f| !f.dir) {
+            let src = resolve_portable(&f.path, out_dir);
+            let obj = self.object_path(&f.blake3);
+            if obj.exists() {
+                continue;
+            }
+            let tmp = unique_tmp(&obj);
+            if std::fs::hard_link(&src, &tmp).is_err() {
+                std::fs::copy(&src, &tmp).map_err(io_err(&src))?;
+            }
+            std::fs::rename(&tmp, &obj).map_err(io_err(&obj))?;
+        }
+        let json = serde_json::to_vec_pretty(rec).expect("a cache record always serialises");
+        write_atomic(&self.record_path(&rec.key), &json)
+    }
+
+    /// Make every recorded output of `rec` present in `out_dir` with its recorded digest, restoring missing or
+    /// changed files from `objects/`. Returns false (a cache miss) when that is impossible.
+    pub fn materialise(&self, rec: &CacheRecord, out_dir: &Path, memo: &DigestMemo) -> bool {
+        for f in &rec.files {
+            let path = resolve_portable(&f.path, out_dir);
+            if path.exists() && memo.digest(&path).ok().as_deref() == Some(f.blake3.as_str()) {
+                continue;
+            }
+            // Only files inside the output folder are ours to restore.
+            if f.dir || Path::new(&f.path).is_absolute() || !self.restore(&f.blake3, &path) {
+                return false;
+            }
+            memo.remember(&path, &f.blake3);
+        }
+        true
+    }
+
+    /// Like [`CacheStore::materialise`] but read-only: true when every output is in place or has an object
+    /// to be restored from (dry runs).
+    pub fn verify(&self, rec: &CacheRecord, out_dir: &Path, memo: &DigestMemo) -> bool {
+        rec.files.iter().all(|f| {
+            let path = resolve_portable(&f.path, out_dir);
+            (path.exists() && memo.digest(&path).ok().as_deref() == Some(f.blake3.as_str()))
+                || (!f.dir && !Path::new(&f.path).is_absolute() && self.object_path(&f.blake3).is_file())
+        })
+    }
+
+    fn restore(&self, digest: &str, dest: &Path) -> bool {
+        let obj = self.object_path(digest);
+        if digest_file(&obj).ok().as_deref() != Some(digest) {
+            // A corrupt object (e.g. its hard-linked output was edited in place) is useless: drop it.
+            let _ = std::fs::remove_file(&obj);
+            return false;
+        }
+        if let Some(d) = dest.parent() {
+            if std::fs::create_dir_all(d).is_err() {
+                return false;
+            }
+        }
+        let tmp = unique_tmp(dest);
+        let linked = std::fs::hard_link(&obj, &tmp).is_ok() || std::fs::copy(&obj, &tmp).is_ok();
+        linked && std::fs::rename(&tmp, dest).is_ok()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn digests_and_portable_paths() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.txt");
+        std::fs::write(&a, "hello").unwrap();
+        assert_eq!(digest_file(&a).unwrap(), blake3::hash(b"hello").to_hex().to_string());
+        let sub = dir.path().join("d");
+        std::fs::create_dir(&sub).unwrap();
+        std::fs::write(sub.join("x"), "1").unwrap();
+        let d1 = digest_path(&sub).unwrap();
+        std::fs::write(sub.join("x"), "2").unwrap();
+        assert_ne!(d1, digest_path(&sub).unwrap());
+        assert_eq!(portable_path(&a, dir.path()), "a.txt");
+        assert_eq!(portable_path(Path::new("/elsewhere/b"), dir.path()), "/elsewhere/b");
+        assert_eq!(resolve_portable("a.txt", dir.path()), a);
+    }
+
+    #[test]
+    fn canonical_values_use_content() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.txt");
+        std::fs::write(&a, "one").unwrap();
+        let memo = DigestMemo::default();
+        let c1 = canonical_value(&Value::File(a.clone()), dir.path(), &memo).unwrap();
+        assert_eq!(c1["path"], "a.txt");
+        // Rewrite with a different size: the memo notices.
+        std::fs::write(&a, "three").unwrap();
+        let c2 = canonical_value(&Value::File(a.clone()), dir.path(), &memo).unwrap();
+        assert_ne!(c1, c2);
+        assert!(canonical_value(&Value::File(dir.path().join("missing")), dir.path(), &memo).is_err());
+        assert_eq!(
+            canonical_value(&Value::Float(1.5), dir.path(), &memo).unwrap(),
+            serde_json::json!({"type":"Float","value":1.5})
+        );
+    }
+
+    #[test]
+    fn keys_separate_fields() {
+        let mut a = KeyBuilder::new("operator", "op", "1");
+        a.text("ab");
+        a.text("c");
+        let mut b = KeyBuilder::new("operator", "op", "1");
+        b.text("a");
+        b.text("bc");
+        assert_ne!(a.finish(), b.finish());
+        assert_ne!(KeyBuilder::new("operator", "op", "1").finish(), KeyBuilder::new("operator", "op", "2").finish());
+    }
+
+    #[test]
+    fn store_load_and_restore() {
+        let out = tempfile::tempdir().unwrap();
+        let store = CacheStore::open(out.path().join(".msml-cache")).unwrap();
+        let f = out.path().join("r.txt");
+        std::fs::write(&f, "result").unwrap();
+        let rec = CacheRecord {
+            format: CACHE_FORMAT.into(),
+            key: "k1".into(),
+            task_id: "t".into(),
+            operator: "op".into(),
+            version: "1".into(),
+            outputs: [("out".to_string(), Value::File("r.txt".into()))].into(),
+            files: vec![RecordedFile { path: "r.txt".into(), blake3: digest_file(&f).unwrap(), dir: false }],
+        };
+        store.store(&rec, out.path()).unwrap();
+        assert_eq!(store.load("k1"), Some(rec.clone()));
+        assert_eq!(store.load("k2"), None);
+        let memo = DigestMemo::default();
+        assert!(store.materialise(&rec, out.path(), &memo));
+        // Deleted output: restored byte-exactly from objects/.
+        std::fs::remove_file(&f).unwrap();
+        assert!(store.materialise(&rec, out.path(), &memo));
+        assert_eq!(std::fs::read_to_string(&f).unwrap(), "result");
+        // Into another output folder sharing the cache (a sweep scenario).
+        let other = tempfile::tempdir().unwrap();
+        assert!(store.materialise(&rec, other.path(), &memo));
+        assert_eq!(std::fs::read_to_string(other.path().join("r.txt")).unwrap(), "result");
+        // Output replaced by a new file (new inode) with other content: restored from the object.
+        std::fs::remove_file(&f).unwrap();
+        std::fs::write(&f, "tampered").unwrap();
+        assert!(store.materialise(&rec, out.path(), &memo));
+        assert_eq!(std::fs::read_to_string(&f).unwrap(), "result");
+        // Object gone and output gone: a miss.
+        std::fs::remove_file(store.dir().join("objects").join(&rec.files[0].blake3)).unwrap();
+        std::fs::remove_file(&f).unwrap();
+        assert!(!store.materialise(&rec, out.path(), &memo));
+    }
+}

@@ -1,0 +1,239 @@
+//! The kept sub-complex of the Delaunay tetrahedralisation: boundary faces, the vertex-link manifold test, the
+//! local repair of non-manifold vertices and the peeling of boundary slivers.
+
+use rayon::prelude::*;
+
+use super::delaunay::NONE;
+use super::quality::min_dihedral_deg;
+
+/// Outward faces of a positive tet: the face opposite vertex `k` is `FACES[k]`.
+pub const FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
+
+/// A Delaunay tetrahedralisation with a "kept" flag per tet (the volume mesh is the kept set).
+pub struct Complex<'a> {
+    /// Point coordinates.
+    pub pts: &'a [[f64; 3]],
+    /// Tets (positive).
+    pub tets: Vec<[u32; 4]>,
+    /// Face neighbours ([`NONE`] on the hull).
+    pub nbr: Vec<[u32; 4]>,
+    /// Kept flag.
+    pub kept: Vec<bool>,
+    /// Vertex → incident tets (CSR over all tets, kept or not).
+    v_start: Vec<u32>,
+    v_tets: Vec<u32>,
+}
+
+impl<'a> Complex<'a> {
+    /// Wrap a triangulation.
+    pub fn new(pts: &'a [[f64; 3]], tets: Vec<[u32; 4]>, nbr: Vec<[u32; 4]>, kept: Vec<bool>) -> Self {
+        let n = pts.len();
+        let mut start = vec![0u32; n + 1];
+        for t in &tets {
+            for &v in t {
+                start[v as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut vt = vec![0u32; start[n] as usize];
+        for (ti, t) in tets.iter().enumerate() {
+            for &v in t {
+                vt[fill[v as usize] as usize] = ti as u32;
+                fill[v as usize] += 1;
+            }
+        }
+        Complex { pts, tets, nbr, kept, v_start: start, v_tets: vt }
+    }
+
+    /// Tets incident to vertex `v`.
+    #[inline]
+    pub fn star(&self, v: u32) -> &[u32] {
+        &self.v_tets[self.v_start[v as usize] as usize..self.v_start[v as usize + 1] as usize]
+    }
+
+    /// Coordinates of tet `t`.
+    #[inline]
+    pub fn coords(&self, t: u32) -> [[f64; 3]; 4] {
+        self.tets[t as usize].map(|v| self.pts[v as usize])
+    }
+
+    /// Is face `k` of kept tet `t` on the boundary of the kept set?
+    #[inline]
+    pub fn is_boundary_face(&self, t: u32, k: usize) -> bool {
+        let m = self.nbr[t as usize][k];
+        m == NONE || !self.kept[m as usize]
+    }
+
+    /// Number of boundary faces of kept tet `t`.
+    pub fn boundary_faces(&self, t: u32) -> usize {
+        (0..4).filter(|&k| self.is_boundary_face(t, k)).count()
+    }
+
+    /// Is the kept set a 2-manifold-with-boundary around `v`? True when `v` is unused, interior, or when its
+    /// boundary link (the edges opposite `v` in its boundary faces) is one simple cycle — this rejects pinched
+    /// vertices, non-manifold edges and tets touching only at `v`.
+    pub fn vertex_ok(&self, v: u32) -> bool {
+        let mut link: Vec<(u32, u32)> = Vec::new();
+        let mut any = false;
+        for &t in self.star(v) {
+            if !self.kept[t as usize] {
+                continue;
+            }
+            any = true;
+            let tv = self.tets[t as usize];
+            for k in 0..4 {
+                if tv[k] == v || !self.is_boundary_face(t, k) {
+                    continue;
+                }
+                let mut e = [0u32; 2];
+                let mut c = 0;
+                for l in 0..4 {
+                    if l != k && tv[l] != v {
+                        e[c] = tv[l];
+                        c += 1;
+                    }
+                }
+                link.push((e[0], e[1]));
+            }
+        }
+        if !any || link.is_empty() {
+            return true;
+        }
+        // Each link vertex must have degree 2 and the link must be a single cycle.
+        let mut deg: Vec<(u32, u32)> = link.iter().flat_map(|&(a, b)| [(a, b), (b, a)]).collect();
+        deg.sort_unstable();
+        let m = deg.len();
+        let mut i = 0;
+        while i < m {
+            let mut j = i;
+            while j < m && deg[j].0 == deg[i].0 {
+                j += 1;
+            }
+            if j - i != 2 {
+                return false;
+            }
+            i = j;
+        }
+        // Walk the cycle from the first link vertex.
+        let nodes = m / 2;
+        let start = deg[0].0;
+        let mut prev = start;
+        let mut cur = deg[0].1;
+        let mut steps = 1;
+        let next_of = |x: u32, from: u32| -> u32 {
+            let p = deg.partition_point(|e| e.0 < x);
+            if deg[p].1 != from {
+                deg[p].1
+            } else {
+                deg[p + 1].1
+            }
+        };
+        while cur != start {
+            let nx = next_of(cur, prev);
+            prev = cur;
+            cur = nx;
+            steps += 1;
+            if steps > nodes {
+                return false;
+            }
+        }
+        steps == nodes
+    }
+
+    /// Vertices used by kept tets whose neighbourhood is not manifold (sorted).
+    pub fn bad_vertices(&self) -> Vec<u32> {
+        (0..self.pts.len() as u32).into_par_iter().filter(|&v| !self.vertex_ok(v)).collect()
+    }
+
+    fn bad_count(&self, vs: &[u32]) -> usize {
+        vs.iter().filter(|&&v| !self.vertex_ok(v)).count()
+    }
+
+    /// Greedy local repair of non-manifold vertices: at each bad vertex try removing a kept boundary tet or
+    /// adding an adjacent outside tet (the most ambiguous first, by `score`, lower = try first) and keep the
+    /// change when it reduces the number of bad vertices among the tet's corners. Returns the bad vertices left.
+    pub fn repair_manifold(&mut self, score: &(dyn Fn(u32) -> f64 + Sync), passes: usize) -> Vec<u32> {
+        let mut bad = self.bad_vertices();
+        for _ in 0..passes {
+            if bad.is_empty() {
+                break;
+            }
+            let mut changed = false;
+            for &v in &bad {
+                if self.vertex_ok(v) {
+                    continue;
+                }
+                let mut ops: Vec<(f64, u32)> = Vec::new();
+                for &t in self.star(v) {
+                    let touches_kept = self.kept[t as usize]
+                        || (0..4).any(|k| {
+                            let m = self.nbr[t as usize][k];
+                            m != NONE && self.kept[m as usize]
+                        });
+                    if !touches_kept || (self.kept[t as usize] && self.boundary_faces(t) == 0) {
+                        continue;
+                    }
+                    ops.push((score(t), t));
+                }
+                ops.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                for &(_, t) in &ops {
+                    let corners = self.tets[t as usize];
+                    let before = self.bad_count(&corners);
+                    self.kept[t as usize] = !self.kept[t as usize];
+                    let after = self.bad_count(&corners);
+                    if after < before {
+                        changed = true;
+                        break;
+                    }
+                    self.kept[t as usize] = !self.kept[t as usize];
+                }
+            }
+            bad = self.bad_vertices();
+            if !changed {
+                break;
+            }
+        }
+        bad
+    }
+
+    /// Remove kept boundary tets whose smallest dihedral angle is below `min_deg`, as long as the boundary stays
+    /// manifold around their corners; newly exposed slivers are peeled too. Returns the number removed.
+    pub fn peel_slivers(&mut self, min_deg: f64) -> usize {
+        let q: Vec<f64> = (0..self.tets.len() as u32).into_par_iter().map(|t| min_dihedral_deg(&self.coords(t))).collect();
+        let mut queue: std::collections::VecDeque<u32> = (0..self.tets.len() as u32)
+            .filter(|&t| self.kept[t as usize] && q[t as usize] < min_deg && self.boundary_faces(t) > 0)
+            .collect();
+        let mut removed = 0;
+        while let Some(t) = queue.pop_front() {
+            if !self.kept[t as usize] || self.boundary_faces(t) == 0 {
+                continue;
+            }
+            let corners = self.tets[t as usize];
+            let before = self.bad_count(&corners);
+            self.kept[t as usize] = false;
+            if self.bad_count(&corners) > before {
+                self.kept[t as usize] = true;
+                continue;
+            }
+            removed += 1;
+            for k in 0..4 {
+                let m = self.nbr[t as usize][k];
+                if m != NONE && self.kept[m as usize] && q[m as usize] < min_deg {
+                    queue.push_back(m);
+                }
+            }
+        }
+        removed
+    }
+
+    /// Kept tets with a smallest dihedral angle below `min_deg` (sorted).
+    pub fn slivers(&self, min_deg: f64) -> Vec<u32> {
+        (0..self.tets.len() as u32)
+            .into_par_iter()
+            .filter(|&t| self.kept[t as usize] && min_dihedral_deg(&self.coords(t)) < min_deg)
+            .collect()
+    }
+}

@@ -1,0 +1,108 @@
+//! The MSML operators `CGALMeshVolumeFromSurface` (original name, ports and parameters) and the generic
+//! `SurfaceToVolumeMesh`. Both read a closed triangle surface, run [`mesh_volume`] and write the tets with cell
+//! data `Materials` (Int32, all 1, like CGAL's output) as legacy binary `.vtk`, or `.vtu` by extension. The
+//! quality report is logged and written next to the mesh as `<mesh file name>.quality.txt`.
+
+use std::path::Path;
+
+use msml_core::{register_operator, Operator, OperatorError, TaskContext};
+use msml_geom::io::{read_surface, write_tet_mesh, WriteOptions};
+
+use super::{mesh_volume, MeshQualityReport, MeshingError, MeshingParams};
+
+fn domain(e: MeshingError) -> OperatorError {
+    match e {
+        MeshingError::InvalidParameter { name, value, reason } => {
+            OperatorError::param(name, format!("{}: {value} {reason}", "E401"))
+        }
+        other => OperatorError::domain(other.code(), other.to_string()),
+    }
+}
+
+/// Shared tail of both operators: read, mesh, write, report.
+fn run_mesher(ctx: &mut TaskContext<'_>, params: &MeshingParams) -> Result<MeshQualityReport, OperatorError> {
+    let input = ctx.input_path("surfaceMesh")?.to_path_buf();
+    let surface = read_surface(&input).map_err(|e| OperatorError::file(&input, e))?;
+    ctx.check_cancelled()?;
+    ctx.progress(0.05);
+    let (mesh, report) = mesh_volume(&surface, params).map_err(|e| match e {
+        MeshingError::InvalidSurface { code, what } => {
+            OperatorError::domain(code, format!("{}: invalid input surface: {what}", input.display()))
+        }
+        other => domain(other),
+    })?;
+    ctx.progress(0.9);
+    let out = ctx.output_path("mesh")?;
+    write_tet_mesh(&out, &mesh, &WriteOptions::default()).map_err(|e| OperatorError::file(&out, e))?;
+    for line in report.to_string().lines() {
+        ctx.info(line);
+    }
+    let name = ctx
+        .final_output_path("mesh")
+        .and_then(Path::file_name)
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "mesh".into());
+    let side = ctx.side_file(&format!("{name}.quality.txt"))?;
+    std::fs::write(&side, format!("{report}\n")).map_err(|e| OperatorError::file(&side, e))?;
+    ctx.progress(1.0);
+    Ok(report)
+}
+
+/// `CGALMeshVolumeFromSurface`: in `surfaceMesh`, out `mesh`; parameters `facetAngle`, `facetSize`,
+/// `facetDistance`, `cellRadiusEdgeRatio`, `cellSize` (required) and `preserveFeatures`, `odt`, `lloyd`,
+/// `pertube`, `exude` (optional bools, accepted for compatibility).
+#[derive(Default)]
+pub struct CgalMeshVolumeFromSurface;
+
+impl Operator for CgalMeshVolumeFromSurface {
+    fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
+        let mut p = MeshingParams::cgal(
+            ctx.param_f64("facetAngle")?,
+            ctx.param_f64("facetSize")?,
+            ctx.param_f64("facetDistance")?,
+            ctx.param_f64("cellRadiusEdgeRatio")?,
+            ctx.param_f64("cellSize")?,
+        );
+        p.preserve_features = ctx.param_bool_or("preserveFeatures", false)?;
+        p.odt = ctx.param_bool_or("odt", false)?;
+        p.lloyd = ctx.param_bool_or("lloyd", false)?;
+        p.perturb = ctx.param_bool_or("pertube", false)?;
+        p.exude = ctx.param_bool_or("exude", false)?;
+        p.validate().map_err(domain)?;
+        run_mesher(ctx, &p).map(|_| ())
+    }
+}
+register_operator!("CGALMeshVolumeFromSurface", "1.0.0", CgalMeshVolumeFromSurface);
+
+/// `SurfaceToVolumeMesh`: in `surfaceMesh`, out `mesh`; parameters `targetEdgeLength` (required),
+/// `maxCellSize` (default `targetEdgeLength`), `surfaceTolerance` (default `targetEdgeLength/2`),
+/// `minDihedralAngle` (default 6°), `checkSelfIntersections` (default true).
+#[derive(Default)]
+pub struct SurfaceToVolumeMesh;
+
+impl Operator for SurfaceToVolumeMesh {
+    fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
+        let h = ctx.param_f64("targetEdgeLength")?;
+        let mut p = MeshingParams::from_edge_length(h);
+        p.cell_size = ctx.param_f64_or("maxCellSize", h)?;
+        p.facet_distance = ctx.param_f64_or("surfaceTolerance", 0.5 * h)?;
+        p.sliver_angle = ctx.param_f64_or("minDihedralAngle", 6.0)?;
+        p.check_self_intersections = ctx.param_bool_or("checkSelfIntersections", true)?;
+        let rename = |e: MeshingError| match e {
+            MeshingError::InvalidParameter { name, value, reason } => {
+                let generic = match name {
+                    "facetSize" => "targetEdgeLength",
+                    "cellSize" => "maxCellSize",
+                    "facetDistance" => "surfaceTolerance",
+                    "sliverAngle" => "minDihedralAngle",
+                    n => n,
+                };
+                OperatorError::param(generic, format!("E401: {value} {reason}"))
+            }
+            other => domain(other),
+        };
+        p.validate().map_err(rename)?;
+        run_mesher(ctx, &p).map(|_| ())
+    }
+}
+register_operator!("SurfaceToVolumeMesh", "1.0.0", SurfaceToVolumeMesh);

@@ -1,0 +1,93 @@
+//! Errors of the MVR algorithms, each with a stable code (`E5xx`) so scenes and tests can match on them.
+
+use msml_core::OperatorError;
+
+/// Everything the MVR algorithms refuse. Messages name the input and the entity (landmark, point, facet).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MvrError {
+    /// An input has no `VertexIDs` point array (or it has the wrong length / a non-integer type).
+    #[error("E501: {input}: {message}")]
+    VertexIds { input: String, message: String },
+    /// Annulus landmarks 0–15 missing on an input.
+    #[error("E502: {input}: annulus landmark(s) missing: {}", describe_landmarks(.missing))]
+    MissingLandmarks { input: String, missing: Vec<u32> },
+    /// A leaflet label (17 anterior / 18 posterior) does not occur at all.
+    #[error("E503: {input}: no point carries leaflet label {label} ({})", if *.label == 17 { "anterior leaflet" } else { "posterior leaflet" })]
+    MissingLeafletLabel { input: String, label: u32 },
+    /// A point coordinate is NaN or infinite.
+    #[error("E504: {input}: point {index} has a non-finite coordinate ({x}, {y}, {z})")]
+    NonFinitePoint { input: String, index: usize, x: f64, y: f64, z: f64 },
+    /// Valve and ring landmarks run in opposite directions (docs §1 vector-area test).
+    #[error("E505: landmark orientation mismatch: valve vector area · axis = {valve:.3} mm², ring = {ring:.3} mm²; the ring runs the other way (set `reverseRing` to accept a reversed ring)")]
+    OrientationMismatch { valve: f64, ring: f64 },
+    /// A prescribed target position lies at the origin (an unset landmark in the original code).
+    #[error("E506: Dirichlet point {index} ({what}): target position is the origin, i.e. an unset landmark")]
+    TargetAtOrigin { index: usize, what: String },
+    /// A displacement exceeds the plausibility bound.
+    #[error("E507: Dirichlet point {index} ({what}): |d| = {magnitude:.3} mm exceeds the bound {bound} mm")]
+    DisplacementTooLarge { index: usize, what: String, magnitude: f64, bound: f64 },
+    /// An input mesh is empty or degenerate.
+    #[error("E508: {input}: {message}")]
+    Degenerate { input: String, message: String },
+    /// The lower rim of the leaflets has fewer vertices than attachment points requested.
+    #[error("E509: lower rim has {found} vertices, fewer than the {k} chordae attachment points requested")]
+    RimTooSmall { found: usize, k: usize },
+    /// Two Dirichlet points constrain the same mesh node with different displacements.
+    #[error("E510: Dirichlet points {first} and {second} both map to mesh node {node} with different displacements (|Δd| = {delta:.4} mm)")]
+    ConflictingNodeConstraint { first: usize, second: usize, node: u32, delta: f64 },
+    /// A parameter is out of range.
+    #[error("E511: parameter `{name}`: {message}")]
+    Parameter { name: String, message: String },
+    /// A cell refers to a point that does not exist.
+    #[error("E512: {input}: cell {cell} refers to point {point}, but there are only {count} points")]
+    BadIndex { input: String, cell: usize, point: u32, count: usize },
+}
+
+impl MvrError {
+    /// The stable error code (`E501` …).
+    pub fn code(&self) -> &'static str {
+        match self {
+            MvrError::VertexIds { .. } => "E501",
+            MvrError::MissingLandmarks { .. } => "E502",
+            MvrError::MissingLeafletLabel { .. } => "E503",
+            MvrError::NonFinitePoint { .. } => "E504",
+            MvrError::OrientationMismatch { .. } => "E505",
+            MvrError::TargetAtOrigin { .. } => "E506",
+            MvrError::DisplacementTooLarge { .. } => "E507",
+            MvrError::Degenerate { .. } => "E508",
+            MvrError::RimTooSmall { .. } => "E509",
+            MvrError::ConflictingNodeConstraint { .. } => "E510",
+            MvrError::Parameter { .. } => "E511",
+            MvrError::BadIndex { .. } => "E512",
+        }
+    }
+}
+
+impl From<MvrError> for OperatorError {
+    fn from(e: MvrError) -> Self {
+        let code = e.code();
+        let full = e.to_string();
+        // The Display text starts with the code; OperatorError::Domain prints it again.
+        let message = full.strip_prefix(code).and_then(|s| s.strip_prefix(": ")).unwrap_or(&full).to_string();
+        OperatorError::Domain { code, message }
+    }
+}
+
+/// The anatomical name of annulus landmark `id` (docs §1).
+pub fn landmark_name(id: u32) -> &'static str {
+    match id {
+        0 => "anterolateral commissure",
+        4 => "anterior saddle horn",
+        8 => "posteromedial commissure",
+        12 => "posterior annulus",
+        1..=15 => "annulus control point",
+        16 => "other annulus point",
+        17 => "anterior leaflet",
+        18 => "posterior leaflet",
+        _ => "unknown",
+    }
+}
+
+fn describe_landmarks(ids: &[u32]) -> String {
+    ids.iter().map(|&i| format!("{i} ({})", landmark_name(i))).collect::<Vec<_>>().join(", ")
+}

@@ -1,0 +1,409 @@
+//! The MSML operators of this crate. Each reads its files, runs the library algorithm, writes its target and
+//! side files through the [`TaskContext`] and sets every declared output. Port and parameter names follow the
+//! alphabet files in `alphabet/` (same names as the originals).
+
+use std::path::PathBuf;
+
+use msml_core::{Operator, OperatorError, TaskContext, Value};
+use msml_geom::{CoordType, DataArray, TriSurface, P3};
+
+use crate::analytics::{self, AnnulusMetrics};
+use crate::bcdata;
+use crate::chordae::{self, ChordaeOptions, DirectionModel};
+use crate::classify::{self, NormalOrientation, Segmentation, SideAlgorithm};
+use crate::dirichlet::{self, DirichletOptions, MidpointMode};
+use crate::error::MvrError;
+use crate::fileio;
+use crate::inp;
+use crate::landmarks;
+use crate::mesh;
+use crate::synthetic::{self, RingParams, ValveParams};
+
+fn flat_points(p: &[P3]) -> Vec<f64> {
+    p.iter().flat_map(|x| [x.x, x.y, x.z]).collect()
+}
+
+/// The path for the operator's own file: the file output `port` if the plan pairs one with the target
+/// parameter, otherwise a side file named by the parameter (its file name only) or its default.
+fn own_file(ctx: &mut TaskContext<'_>, port: &str, param: &str, default: &str) -> Result<PathBuf, OperatorError> {
+    if ctx.final_output_path(port).is_some() {
+        return ctx.output_path(port);
+    }
+    let name = match ctx.param(param) {
+        Some(Value::Str(s)) => std::path::Path::new(s).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_else(|| default.into()),
+        _ => default.to_string(),
+    };
+    ctx.side_file(&name)
+}
+
+fn write_text(path: &std::path::Path, text: &str) -> Result<(), OperatorError> {
+    std::fs::write(path, text).map_err(|e| OperatorError::file(path, e))
+}
+
+fn orientation_param(ctx: &TaskContext<'_>) -> Result<NormalOrientation, OperatorError> {
+    match ctx.param("normalOrientation") {
+        None => Ok(NormalOrientation::Atrial),
+        Some(Value::Str(s)) => match s.to_ascii_lowercase().as_str() {
+            "atrial" => Ok(NormalOrientation::Atrial),
+            "winding" => Ok(NormalOrientation::Winding),
+            _ => Err(OperatorError::param("normalOrientation", format!("`{s}` is not `atrial` or `winding`"))),
+        },
+        Some(v) => Err(OperatorError::param("normalOrientation", format!("expected a string, got {v:?}"))),
+    }
+}
+
+fn side_param(ctx: &TaskContext<'_>) -> Result<SideAlgorithm, OperatorError> {
+    match ctx.param("sideAlgorithm") {
+        None => Ok(SideAlgorithm::HalfSpaces),
+        Some(Value::Str(s)) => Ok(SideAlgorithm::parse(s)?),
+        Some(Value::Int(1)) => Ok(SideAlgorithm::Normals),
+        Some(Value::Int(2)) => Ok(SideAlgorithm::HalfSpaces),
+        Some(v) => Err(OperatorError::param("sideAlgorithm", format!("expected `halfspaces` or `normals`, got {v:?}"))),
+    }
+}
+
+fn str_param<'a>(ctx: &'a TaskContext<'_>, name: &str, default: &'a str) -> Result<&'a str, OperatorError> {
+    if ctx.param(name).is_some() { ctx.param_str(name) } else { Ok(default) }
+}
+
+fn usize_param(ctx: &TaskContext<'_>, name: &str, default: usize, lo: usize, hi: usize) -> Result<usize, OperatorError> {
+    let v = ctx.param_i64_or(name, default as i64)?;
+    if v < lo as i64 || v > hi as i64 {
+        return Err(OperatorError::param(name, format!("{v} is outside [{lo}, {hi}]")));
+    }
+    Ok(v as usize)
+}
+
+/// Load the segmentation input `port` and prepare it.
+fn load_segmentation(ctx: &TaskContext<'_>, port: &str) -> Result<(TriSurface, Segmentation), OperatorError> {
+    let path = ctx.input_path(port)?.to_path_buf();
+    let s = fileio::read_surface(port, &path)?;
+    let name = format!("{port} ({})", path.display());
+    let seg = Segmentation::new(&name, &s, orientation_param(ctx)?)?;
+    Ok((s, seg))
+}
+
+fn log_orientation(ctx: &TaskContext<'_>, seg: &Segmentation) {
+    for (i, (m, flipped)) in seg.component_orientation.iter().enumerate() {
+        ctx.info(&format!(
+            "segmentation component {i}: mean normal ({:.3}, {:.3}, {:.3}){}",
+            m.x,
+            m.y,
+            m.z,
+            if *flipped { ", flipped to face the atrium" } else { "" }
+        ));
+    }
+    for w in &seg.landmarks.warnings {
+        ctx.info(&format!("warning: {w}"));
+    }
+}
+
+/// `vtuToHf3inpIncMVmatIDsProducer`: labelled `.inp` and the facet/tet index sets.
+#[derive(Default)]
+pub struct MaterialIdProducer;
+
+impl Operator for MaterialIdProducer {
+    fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
+        let vpath = ctx.input_path("volume")?.to_path_buf();
+        let vol = fileio::read_tet_mesh("volume", &vpath)?;
+        mesh::check_tet_mesh(&format!("volume ({})", vpath.display()), &vol)?;
+        let (_, seg) = load_segmentation(ctx, "surface")?;
+        log_orientation(ctx, &seg);
+        let alg = side_param(ctx)?;
+        let b = mesh::boundary_surface(&vol);
+        ctx.progress(0.2);
+        let mats = classify::facet_materials(&seg, &vol.points, &b.facets, alg);
+        let count = |m: i64| mats.iter().filter(|&&x| x == m).count();
+        ctx.info(&format!(
+            "{} tets, {} boundary facets: {} upper anterior (17), {} upper posterior (18), {} lower (20)",
+            vol.tets.len(),
+            b.facets.len(),
+            count(classify::MAT_UPPER_ANTERIOR),
+            count(classify::MAT_UPPER_POSTERIOR),
+            count(classify::MAT_LOWER)
+        ));
+        let path = ctx.output_path("inpMeshFile")?;
+        write_text(&path, &inp::labelled_mesh_inp(&vol.points, &b.facets, &mats, &vol.tets))?;
+        ctx.set_output("points", Value::ListI(b.facets.iter().flatten().map(|&v| v as i64).collect()));
+        ctx.set_output("tets", Value::ListI(vol.tets.iter().flatten().map(|&v| v as i64).collect()));
+        ctx.set_output("point_material", Value::ListI(mats));
+        ctx.set_output("tet_material", Value::ListI(vec![classify::MAT_TET; vol.tets.len()]));
+        Ok(())
+    }
+}
+
+/// Read a ring (polyline with `VertexIDs`) and its landmarks.
+fn load_ring(ctx: &TaskContext<'_>, port: &str) -> Result<(TriSurface, landmarks::AnnulusLandmarks), OperatorError> {
+    let path = ctx.input_path(port)?.to_path_buf();
+    let r = fileio::read_surface(port, &path)?;
+    let name = format!("{port} ({})", path.display());
+    mesh::check_points(&name, &r.points)?;
+    let ids = landmarks::vertex_ids(&name, &r)?;
+    let lm = landmarks::collect_landmarks(&name, &r.points, &ids)?;
+    Ok((r, lm))
+}
+
+fn metrics_json(m: &AnnulusMetrics) -> serde_json::Value {
+    serde_json::json!({
+        "perimeter_mm": m.perimeter,
+        "projected_area_mm2": m.projected_area,
+        "saddle_area_mm2": m.saddle_area,
+        "ap_diameter_mm": m.ap_diameter,
+        "commissural_diameter_mm": m.commissural_diameter,
+        "max_diameter_mm": m.max_diameter,
+        "sphericity_index": m.sphericity_index,
+        "saddle_height_mm": m.saddle_height,
+        "height_to_commissural_width": m.height_to_commissural_width,
+        "plane_centroid_mm": [m.centroid.x, m.centroid.y, m.centroid.z],
+        "atrial_axis": [m.atrial_axis.x, m.atrial_axis.y, m.atrial_axis.z],
+        "vector_area_mm2": [m.vector_area.x, m.vector_area.y, m.vector_area.z],
+    })
+}
+
+fn set_metric_outputs(ctx: &mut TaskContext<'_>, prefix: &str, m: &AnnulusMetrics) {
+    for (name, v) in [
+        ("Perimeter", m.perimeter),
+        ("ProjectedArea", m.projected_area),
+        ("SaddleArea", m.saddle_area),
+        ("APDiameter", m.ap_diameter),
+        ("CommissuralDiameter", m.commissural_diameter),
+        ("SphericityIndex", m.sphericity_index),
+        ("SaddleHeight", m.saddle_height),
+        ("HeightToCommissuralWidth", m.height_to_commissural_width),
+    ] {
+        ctx.set_output(&format!("{prefix}{name}"), Value::Float(v));
+    }
+}
+
+/// `mvGeometryAnalytics`: `geometry` = [x, y, z, r] of the original plus annulus, ring and leaflet metrics.
+#[derive(Default)]
+pub struct GeometryAnalytics;
+
+impl Operator for GeometryAnalytics {
+    fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
+        let (ring, ring_lm) = load_ring(ctx, "ring")?;
+        let spath = ctx.input_path("surface")?.to_path_buf();
+        let surf = fileio::read_surface("surface", &spath)?;
+        let sname = format!("surface ({})", spath.display());
+        mesh::check_surface(&sname, &surf)?;
+        let ids = landmarks::vertex_ids(&sname, &surf)?;
+        let valve_lm = landmarks::collect_landmarks(&sname, &surf.points, &ids)?;
+        for w in valve_lm.warnings.iter().chain(&ring_lm.warnings) {
+            ctx.info(&format!("warning: {w}"));
+        }
+        let info = analytics::geometry_info(&ring.points)
+            .ok_or_else(|| MvrError::Degenerate { input: "ring".into(), message: "has no points".into() })?;
+        let annulus = analytics::annulus_metrics(&valve_lm.points);
+        let ring_m = analytics::annulus_metrics(&ring_lm.points);
+        let ring_line: Vec<P3> = match ring.lines.first() {
+            Some(l) if l.len() > 1 => l.iter().map(|&i| ring.points.get(i as usize).copied().unwrap_or(P3::origin())).collect(),
+            _ => ring.points.clone(),
+        };
+        let centreline = analytics::polyline_length(&ring_line);
+        let mismatch: Vec<f64> = (0..landmarks::N_LANDMARKS).map(|k| (ring_lm.points[k] - valve_lm.points[k]).norm()).collect();
+        let leaflets = analytics::leaflet_metrics(&surf.points, &surf.triangles, &ids, &valve_lm.points, &annulus.atrial_axis);
+        let p = ctx.side_file("mvGeometryInfo.txt")?;
+        write_text(&p, &info.info_text())?;
+        let json = serde_json::json!({
+            "midPtTop_mm": [info.mid_pt_top.x, info.mid_pt_top.y, info.mid_pt_top.z],
+            "annulusRadius_mm": info.annulus_radius,
+            "annulus": metrics_json(&annulus),
+            "ring": { "landmarks": metrics_json(&ring_m), "centreline_length_mm": centreline },
+            "ring_annulus_mismatch_mm": mismatch,
+            "undersizing": {
+                "commissural_percent": 100.0 * (1.0 - ring_m.commissural_diameter / annulus.commissural_diameter),
+                "ap_percent": 100.0 * (1.0 - ring_m.ap_diameter / annulus.ap_diameter),
+                "perimeter_percent": 100.0 * (1.0 - ring_m.perimeter / annulus.perimeter),
+            },
+            "leaflets": {
+                "anterior_area_mm2": leaflets.anterior_area,
+                "posterior_area_mm2": leaflets.posterior_area,
+                "anterior_length_mm": leaflets.anterior_length,
+                "posterior_length_mm": leaflets.posterior_length,
+            },
+        });
+        let jp = ctx.side_file(&format!("{}_annulus_metrics.json", ctx.task_id()))?;
+        write_text(&jp, &(serde_json::to_string_pretty(&json).unwrap_or_default() + "\n"))?;
+        ctx.set_output("geometry", Value::ListF(info.as_list()));
+        set_metric_outputs(ctx, "annulus", &annulus);
+        set_metric_outputs(ctx, "ring", &ring_m);
+        ctx.set_output("ringCentrelineLength", Value::Float(centreline));
+        ctx.set_output("ringAnnulusMismatch", Value::ListF(mismatch));
+        ctx.set_output("anteriorLeafletLength", Value::Float(leaflets.anterior_length));
+        ctx.set_output("posteriorLeafletLength", Value::Float(leaflets.posterior_length));
+        ctx.set_output("anteriorLeafletArea", Value::Float(leaflets.anterior_area));
+        ctx.set_output("posteriorLeafletArea", Value::Float(leaflets.posterior_area));
+        ctx.info(&format!(
+            "annulus: perimeter {:.2} mm, projected area {:.1} mm², AP {:.2} mm, CW {:.2} mm, height {:.2} mm",
+            annulus.perimeter, annulus.projected_area, annulus.ap_diameter, annulus.commissural_diameter, annulus.saddle_height
+        ));
+        Ok(())
+    }
+}
+
+/// `mvrBCdataProducer`: ring Dirichlet BCs (Algorithm 4).
+#[derive(Default)]
+pub struct RingBcProducer;
+
+impl Operator for RingBcProducer {
+    fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
+        let vpath = ctx.input_path("volumeMesh")?.to_path_buf();
+        let vol = fileio::read_tet_mesh("volumeMesh", &vpath)?;
+        mesh::check_tet_mesh(&format!("volumeMesh ({})", vpath.display()), &vol)?;
+        let spath = ctx.input_path("surfaceMesh")?.to_path_buf();
+        let surf = fileio::read_surface("surfaceMesh", &spath)?;
+        let sname = format!("surfaceMesh ({})", spath.display());
+        mesh::check_points(&sname, &surf.points)?;
+        let ids = landmarks::vertex_ids(&sname, &surf)?;
+        let valve_lm = landmarks::collect_landmarks(&sname, &surf.points, &ids)?;
+        let (_, ring_lm) = load_ring(ctx, "ring")?;
+        let opts = DirichletOptions {
+            max_displacement: ctx.param_f64_or("maxDisplacement", 30.0)?,
+            reverse_ring: ctx.param_bool_or("reverseRing", false)?,
+            midpoints: MidpointMode::parse(str_param(ctx, "midpointMode", "compatible")?)?,
+        };
+        let b = mesh::boundary_surface(&vol);
+        let bcs = dirichlet::ring_dirichlet_bcs(&vol.points, &b.vertices, &valve_lm, &ring_lm, &opts)?;
+        for w in &bcs.warnings {
+            ctx.info(&format!("warning: {w}"));
+        }
+        let mags: Vec<f64> = bcs.displacements.iter().map(|d| d.norm()).collect();
+        let maxnd = bcs.node_distances.iter().cloned().fold(0.0, f64::max);
+        ctx.info(&format!(
+            "{} Dirichlet points; |d| {:.2}–{:.2} mm; landmark snap {:.3}–{:.3} mm; farthest point from its node {:.3} mm",
+            bcs.points.len(),
+            mags.iter().cloned().fold(f64::INFINITY, f64::min),
+            mags.iter().cloned().fold(0.0, f64::max),
+            bcs.snap_distances.iter().cloned().fold(f64::INFINITY, f64::min),
+            bcs.snap_distances.iter().cloned().fold(0.0, f64::max),
+            maxnd
+        ));
+        let path = own_file(ctx, "bcDataFile", "outputFilename", "dbcdata.xml")?;
+        write_text(&path, &bcdata::bc_data_xml((&bcs.points, &bcs.displacements), (&[], &[])))?;
+        ctx.set_output("points", Value::ListF(flat_points(&bcs.points)));
+        ctx.set_output("displacements", Value::ListF(bcs.displacements.iter().flat_map(|d| [d.x, d.y, d.z]).collect()));
+        ctx.set_output("nodes", Value::ListI(bcs.nodes.iter().map(|&n| n as i64).collect()));
+        Ok(())
+    }
+}
+
+/// `mvrBCdataExtender`: chordae Neumann BCs (Algorithms 5–6).
+#[derive(Default)]
+pub struct ChordaeBcExtender;
+
+impl Operator for ChordaeBcExtender {
+    fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
+        let vpath = ctx.input_path("volumeMesh")?.to_path_buf();
+        let vol = fileio::read_tet_mesh("volumeMesh", &vpath)?;
+        mesh::check_tet_mesh(&format!("volumeMesh ({})", vpath.display()), &vol)?;
+        let (_, seg) = load_segmentation(ctx, "surfaceMesh")?;
+        log_orientation(ctx, &seg);
+        let opts = ChordaeOptions {
+            k: usize_param(ctx, "k", 16, 1, 100_000)?,
+            delta_z: ctx.param_f64_or("deltaZ", 15.0)?,
+            tip_factor: ctx.param_f64_or("tipFactor", 1.5)?,
+            direction: DirectionModel::parse(str_param(ctx, "directionModel", "single-point")?)?,
+        };
+        let b = mesh::boundary_surface(&vol);
+        let upper = classify::classify_sides(&seg, &vol.points, &b.facets, SideAlgorithm::HalfSpaces);
+        let c = chordae::chordae_bcs(&vol.points, &b, &upper, &seg.points, &seg.ids, &opts)?;
+        let n_ant = c.anterior.iter().filter(|&&a| a).count();
+        ctx.info(&format!(
+            "lower rim: {} facets, connected part {} facets / {} vertices; {} attachment points ({} anterior, {} posterior), ≥ {:.2} mm apart",
+            c.rim_facets,
+            c.rim_component_facets,
+            c.rim_vertices,
+            c.points.len(),
+            n_ant,
+            c.points.len() - n_ant,
+            c.min_separation
+        ));
+        let path = own_file(ctx, "bcDataFile", "outputFilename", "nbcdata.xml")?;
+        write_text(&path, &bcdata::bc_data_xml((&[], &[]), (&c.points, &c.forces)))?;
+        // Viewing file: attachment points as vertices, chordae as lines to where they pull.
+        let mut view = TriSurface { points: c.points.clone(), coord_type: CoordType::Float64, ..Default::default() };
+        let targets: Vec<P3> = match (opts.direction, c.tips) {
+            (DirectionModel::PmTips, Some((ta, tp))) => {
+                view.points.push(ta);
+                view.points.push(tp);
+                let (ia, ip) = (c.points.len() as u32, c.points.len() as u32 + 1);
+                for (i, &a) in c.anterior.iter().enumerate() {
+                    view.lines.push(vec![i as u32, if a { ia } else { ip }]);
+                }
+                vec![ta, tp]
+            }
+            _ => {
+                view.points.push(c.single_point);
+                let iq = c.points.len() as u32;
+                for i in 0..c.points.len() {
+                    view.lines.push(vec![i as u32, iq]);
+                }
+                vec![c.single_point]
+            }
+        };
+        view.verts = (0..c.points.len() as u32).map(|i| vec![i]).collect();
+        let mut leaflet: Vec<i32> = c.anterior.iter().map(|&a| if a { 17 } else { 18 }).collect();
+        leaflet.extend(std::iter::repeat(0).take(targets.len()));
+        view.point_data.set(DataArray::int32("Leaflet", leaflet));
+        let vp = ctx.side_file(&format!("{}_chordae.vtp", ctx.task_id()))?;
+        fileio::write_surface(&vp, &view)?;
+        ctx.set_output("points", Value::ListF(flat_points(&c.points)));
+        ctx.set_output("forces", Value::ListF(c.forces.iter().flat_map(|d| [d.x, d.y, d.z]).collect()));
+        ctx.set_output("nodes", Value::ListI(c.nodes.iter().map(|&n| n as i64).collect()));
+        Ok(())
+    }
+}
+
+/// `SyntheticMitralValve`: writes the annotated leaflet surface (`.vtp`).
+#[derive(Default)]
+pub struct SyntheticMitralValve;
+
+impl Operator for SyntheticMitralValve {
+    fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
+        let d = ValveParams::default();
+        let p = ValveParams {
+            commissural_width: ctx.param_f64_or("commissuralWidth", d.commissural_width)?,
+            ap_diameter: ctx.param_f64_or("apDiameter", d.ap_diameter)?,
+            saddle_height: ctx.param_f64_or("saddleHeight", d.saddle_height)?,
+            anterior_leaflet_length: ctx.param_f64_or("anteriorLeafletLength", d.anterior_leaflet_length)?,
+            posterior_leaflet_length: ctx.param_f64_or("posteriorLeafletLength", d.posterior_leaflet_length)?,
+            resolution: usize_param(ctx, "resolution", d.resolution, 1, 64)?,
+            radial_segments: usize_param(ctx, "radialSegments", d.radial_segments, 1, 256)?,
+        };
+        let s = synthetic::synthetic_valve(&p)?;
+        let path = ctx.output_path("surface")?;
+        fileio::write_surface(&path, &s)?;
+        ctx.info(&format!("synthetic valve: {} points, {} triangles", s.points.len(), s.triangles.len()));
+        Ok(())
+    }
+}
+
+/// `SyntheticAnnuloplastyRing`: writes the D-shaped ring polyline (`.vtp`).
+#[derive(Default)]
+pub struct SyntheticAnnuloplastyRing;
+
+impl Operator for SyntheticAnnuloplastyRing {
+    fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
+        let d = RingParams::default();
+        let npts = usize_param(ctx, "numberOfPoints", d.segments + 1, 17, (1 << 20) + 1)?;
+        let p = RingParams {
+            size: ctx.param_f64_or("size", d.size)?,
+            ap_ratio: ctx.param_f64_or("apRatio", d.ap_ratio)?,
+            saddle: ctx.param_bool_or("saddle", d.saddle)?,
+            saddle_height: ctx.param_f64_or("saddleHeight", d.saddle_height)?,
+            segments: npts - 1,
+            offset_z: ctx.param_f64_or("offsetZ", d.offset_z)?,
+        };
+        let s = synthetic::synthetic_ring(&p)?;
+        let path = ctx.output_path("ring")?;
+        fileio::write_surface(&path, &s)?;
+        Ok(())
+    }
+}
+
+msml_core::register_operator!("vtuToHf3inpIncMVmatIDsProducer", "1.0.0", MaterialIdProducer);
+msml_core::register_operator!("mvGeometryAnalytics", "1.0.0", GeometryAnalytics);
+msml_core::register_operator!("mvrBCdataProducer", "1.0.0", RingBcProducer);
+msml_core::register_operator!("mvrBCdataExtender", "1.0.0", ChordaeBcExtender);
+msml_core::register_operator!("SyntheticMitralValve", "1.0.0", SyntheticMitralValve);
+msml_core::register_operator!("SyntheticAnnuloplastyRing", "1.0.0", SyntheticAnnuloplastyRing);

@@ -1,0 +1,351 @@
+//! Valve pictures and time plots built on [`crate::render`].
+//!
+//! A valve picture shows the deformed leaflets coloured by a nodal scalar (von Mises stress) with a labelled colour
+//! bar, and the undeformed valve as a faint grey outline, from a chosen direction. A time plot shows one or more
+//! curves in stacked panels with labelled axes.
+
+use nalgebra::Vector3;
+
+use msml_geom::{P3, V3};
+
+use crate::render::{colormap, format_tick, nice_ticks, Camera, Canvas, Rgb, Viewport};
+
+const BG: Rgb = [255, 255, 255];
+const INK: Rgb = [30, 30, 30];
+const OUTLINE: Rgb = [120, 120, 120];
+
+/// Triangles with their vertex coordinates, for drawing.
+#[derive(Debug, Clone, Default)]
+pub struct DrawMesh {
+    /// Vertex positions \[mm\].
+    pub points: Vec<P3>,
+    /// Triangles.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// The outer faces of a tetrahedral mesh (faces that belong to exactly one tet), oriented outward.
+/// O(n log n): faces are sorted by their vertex keys.
+pub fn boundary_faces(tets: &[[u32; 4]]) -> Vec<[u32; 3]> {
+    // Faces opposite each vertex, ordered so that they point outward for a positive tet.
+    const FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
+    let mut keyed: Vec<([u32; 3], [u32; 3])> = Vec::with_capacity(tets.len() * 4);
+    for t in tets {
+        for f in FACES {
+            let tri = [t[f[0]], t[f[1]], t[f[2]]];
+            let mut key = tri;
+            key.sort_unstable();
+            keyed.push((key, tri));
+        }
+    }
+    keyed.sort_unstable_by(|a, b| a.0.cmp(&b.0));
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < keyed.len() {
+        let mut j = i + 1;
+        while j < keyed.len() && keyed[j].0 == keyed[i].0 {
+            j += 1;
+        }
+        if j - i == 1 {
+            out.push(keyed[i].1);
+        }
+        i = j;
+    }
+    out
+}
+
+/// A named viewing direction.
+#[derive(Debug, Clone, Copy)]
+pub struct View {
+    /// File-name friendly name, e.g. `atrial`.
+    pub name: &'static str,
+    /// Caption, e.g. `view from the atrium`.
+    pub caption: &'static str,
+    /// Viewing direction (eye → scene).
+    pub direction: V3,
+    /// Screen up.
+    pub up: V3,
+}
+
+/// The two standard views for a valve whose axis points from the ventricle to the atrium: from the atrium (looking
+/// along −axis, anterior up) and from the side (looking along the commissural direction).
+pub fn standard_views(axis: V3, anterior: V3) -> [View; 2] {
+    let a = axis.normalize();
+    let mut ant = anterior - a * anterior.dot(&a);
+    if ant.norm() < 1e-9 {
+        ant = a.cross(&Vector3::x());
+    }
+    let ant = ant.normalize();
+    let side = a.cross(&ant).normalize();
+    [
+        View { name: "atrial", caption: "view from the atrium", direction: -a, up: ant },
+        View { name: "side", caption: "side view (atrium up)", direction: side, up: a },
+    ]
+}
+
+/// What to draw in one valve picture.
+pub struct ValvePicture<'a> {
+    /// The deformed boundary surface.
+    pub deformed: &'a DrawMesh,
+    /// One scalar per deformed vertex.
+    pub scalars: &'a [f64],
+    /// The undeformed boundary surface (drawn as a faint outline).
+    pub undeformed: &'a DrawMesh,
+    /// Colour range.
+    pub range: (f64, f64),
+    /// Picture title (first line).
+    pub title: String,
+    /// Colour-bar label, e.g. `von Mises [kPa]`.
+    pub bar_label: String,
+}
+
+/// Render a valve picture of `width × height` pixels from `view`.
+pub fn render_valve(pic: &ValvePicture<'_>, view: &View, width: usize, height: usize) -> Canvas {
+    let mut canvas = Canvas::new(width, height, BG);
+    let cam = Camera::looking(view.direction, view.up);
+    let proj_d: Vec<Vector3<f64>> = pic.deformed.points.iter().map(|p| cam.project(p.coords)).collect();
+    let proj_u: Vec<Vector3<f64>> = pic.undeformed.points.iter().map(|p| cam.project(p.coords)).collect();
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    for p in proj_d.iter().chain(&proj_u) {
+        lo = [lo[0].min(p.x), lo[1].min(p.y)];
+        hi = [hi[0].max(p.x), hi[1].max(p.y)];
+    }
+    let bar_w = 170.0;
+    let top = 60.0;
+    let margin = 20.0;
+    let rect = (margin, top, width as f64 - bar_w - 2.0 * margin, height as f64 - top - margin - 30.0);
+    let vp = Viewport::fit(lo, hi, rect);
+
+    // Undeformed silhouette: rasterise into a mask, then draw its border.
+    let mut mask = Canvas::new(width, height, BG);
+    for t in &pic.undeformed.triangles {
+        let v = t.map(|i| vp.to_pixel(proj_u[i as usize]));
+        mask.triangle(v, [[0.0; 3]; 3], 1.0);
+    }
+
+    let (s0, s1) = pic.range;
+    let span = if s1 > s0 { s1 - s0 } else { 1.0 };
+    for t in &pic.deformed.triangles {
+        let p = t.map(|i| pic.deformed.points[i as usize].coords);
+        let n = (p[1] - p[0]).cross(&(p[2] - p[0]));
+        let nn = n.norm();
+        if nn < 1e-20 {
+            continue;
+        }
+        let shade = 0.45 + 0.55 * (n.dot(&view.direction.normalize()) / nn).abs();
+        let v = t.map(|i| vp.to_pixel(proj_d[i as usize]));
+        let col = t.map(|i| colormap((pic.scalars.get(i as usize).copied().unwrap_or(s0) - s0) / span));
+        canvas.triangle(v, col, shade);
+    }
+    for y in 1..height - 1 {
+        for x in 1..width - 1 {
+            if mask.covered(x, y)
+                && (!mask.covered(x - 1, y) || !mask.covered(x + 1, y) || !mask.covered(x, y - 1) || !mask.covered(x, y + 1))
+            {
+                if canvas.covered(x, y) {
+                    canvas.blend(x as i64, y as i64, OUTLINE, 0.35);
+                } else {
+                    canvas.put(x as i64, y as i64, OUTLINE);
+                }
+            }
+        }
+    }
+
+    canvas.text(margin as i64, 14, &pic.title, INK, 2);
+    canvas.text(margin as i64, 38, view.caption, INK, 1);
+    let legend_y = height as i64 - 26;
+    canvas.fill_rect(margin as i64, legend_y, 24, 2, OUTLINE);
+    canvas.text(margin as i64 + 30, legend_y - 3, "undeformed outline", INK, 1);
+    // Scale bar: 10 mm.
+    let ten_mm = (10.0 * vp.scale()).round() as i64;
+    let sx = margin as i64 + 200;
+    canvas.fill_rect(sx, legend_y, ten_mm, 3, INK);
+    canvas.text(sx + ten_mm + 6, legend_y - 3, "10 mm", INK, 1);
+
+    draw_colour_bar(&mut canvas, width as i64 - bar_w as i64 + 10, top as i64 + 10, (height as i64 - 150).max(60), pic.range, &pic.bar_label);
+    canvas
+}
+
+fn draw_colour_bar(c: &mut Canvas, x: i64, y: i64, h: i64, range: (f64, f64), label: &str) {
+    let w = 28;
+    for row in 0..h {
+        let t = 1.0 - row as f64 / (h - 1).max(1) as f64;
+        let col = colormap(t);
+        c.fill_rect(x, y + row, w, 1, [col[0] as u8, col[1] as u8, col[2] as u8]);
+    }
+    c.line(x as f64, y as f64, (x + w) as f64, y as f64, INK, 1);
+    c.line(x as f64, (y + h) as f64, (x + w) as f64, (y + h) as f64, INK, 1);
+    c.line(x as f64, y as f64, x as f64, (y + h) as f64, INK, 1);
+    c.line((x + w) as f64, y as f64, (x + w) as f64, (y + h) as f64, INK, 1);
+    let (lo, hi) = range;
+    if hi > lo {
+        for t in nice_ticks(lo, hi, 6) {
+            let yy = y + ((1.0 - (t - lo) / (hi - lo)) * (h - 1) as f64).round() as i64;
+            c.line((x + w) as f64, yy as f64, (x + w + 6) as f64, yy as f64, INK, 1);
+            c.text(x + w + 10, yy - 4, &format_tick(t), INK, 1);
+        }
+    }
+    for (i, part) in label.split(' ').enumerate() {
+        c.text(x - 4, y + h + 12 + 12 * i as i64, part, INK, 1);
+    }
+}
+
+/// One curve of a time plot.
+pub struct Curve<'a> {
+    /// Legend text.
+    pub label: &'a str,
+    /// Colour.
+    pub colour: Rgb,
+    /// (x, y) samples.
+    pub points: &'a [(f64, f64)],
+}
+
+/// One panel of a time plot.
+pub struct Panel<'a> {
+    /// Y-axis label with units.
+    pub y_label: &'a str,
+    /// Curves.
+    pub curves: Vec<Curve<'a>>,
+}
+
+/// Stacked panels sharing the x axis (`x_label` with units).
+pub fn plot_panels(title: &str, x_label: &str, panels: &[Panel<'_>], width: usize, height: usize) -> Canvas {
+    let mut c = Canvas::new(width, height, BG);
+    c.text(20, 12, title, INK, 2);
+    let n = panels.len().max(1) as i64;
+    let (left, right, top, bottom) = (90i64, 30i64, 50i64, 50i64);
+    let ph = (height as i64 - top - bottom) / n;
+    let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in panels {
+        for cv in &p.curves {
+            for &(x, _) in cv.points {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+            }
+        }
+    }
+    if !(x1 > x0) {
+        x1 = x0 + 1.0;
+    }
+    for (k, p) in panels.iter().enumerate() {
+        let py = top + k as i64 * ph + 10;
+        let h = ph - 40;
+        let w = width as i64 - left - right;
+        let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
+        for cv in &p.curves {
+            for &(_, y) in cv.points {
+                if y.is_finite() {
+                    y0 = y0.min(y);
+                    y1 = y1.max(y);
+                }
+            }
+        }
+        if !y0.is_finite() {
+            (y0, y1) = (0.0, 1.0);
+        }
+        y0 = y0.min(0.0);
+        if !(y1 > y0) {
+            y1 = y0 + 1.0;
+        }
+        y1 += 0.05 * (y1 - y0);
+        let tx = |x: f64| left as f64 + (x - x0) / (x1 - x0) * w as f64;
+        let ty = |y: f64| (py + h) as f64 - (y - y0) / (y1 - y0) * h as f64;
+        for t in nice_ticks(y0, y1, 5) {
+            let yy = ty(t);
+            c.line(left as f64, yy, (left + w) as f64, yy, [225, 225, 225], 1);
+            let s = format_tick(t);
+            c.text(left - 8 - Canvas::text_width(&s, 1), yy as i64 - 4, &s, INK, 1);
+        }
+        for t in nice_ticks(x0, x1, 8) {
+            let xx = tx(t);
+            c.line(xx, (py + h) as f64, xx, (py + h + 5) as f64, INK, 1);
+            let s = format_tick(t);
+            c.text(xx as i64 - Canvas::text_width(&s, 1) / 2, py + h + 9, &s, INK, 1);
+        }
+        c.line(left as f64, py as f64, left as f64, (py + h) as f64, INK, 1);
+        c.line(left as f64, (py + h) as f64, (left + w) as f64, (py + h) as f64, INK, 1);
+        c.text(left + 6, py - 2, p.y_label, INK, 1);
+        let mut lx = left + w - 10;
+        for cv in p.curves.iter().rev() {
+            lx -= Canvas::text_width(cv.label, 1) + 30;
+            c.fill_rect(lx, py + 3, 20, 3, cv.colour);
+            c.text(lx + 24, py, cv.label, INK, 1);
+        }
+        for cv in &p.curves {
+            for win in cv.points.windows(2) {
+                let (a, b) = (win[0], win[1]);
+                if a.1.is_finite() && b.1.is_finite() {
+                    c.line(tx(a.0), ty(a.1), tx(b.0), ty(b.1), cv.colour, 2);
+                }
+            }
+            if cv.points.len() == 1 {
+                let (x, y) = cv.points[0];
+                c.fill_rect(tx(x) as i64 - 2, ty(y) as i64 - 2, 5, 5, cv.colour);
+            }
+        }
+    }
+    let s = x_label;
+    c.text(left + (width as i64 - left - right) / 2 - Canvas::text_width(s, 1) / 2, height as i64 - 18, s, INK, 1);
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit_tet() -> Vec<[u32; 4]> {
+        vec![[0, 1, 2, 3]]
+    }
+
+    #[test]
+    fn boundary_of_one_tet_is_four_outward_faces() {
+        let pts = [V3::new(0.0, 0.0, 0.0), V3::x(), V3::y(), V3::z()];
+        let faces = boundary_faces(&unit_tet());
+        assert_eq!(faces.len(), 4);
+        let centroid = (pts[0] + pts[1] + pts[2] + pts[3]) / 4.0;
+        for f in faces {
+            let p = f.map(|i| pts[i as usize]);
+            let n = (p[1] - p[0]).cross(&(p[2] - p[0]));
+            assert!(n.dot(&(p[0] - centroid)) > 0.0, "face {f:?} points inward");
+        }
+        // Two tets sharing a face: 6 boundary faces.
+        assert_eq!(boundary_faces(&[[0, 1, 2, 3], [1, 2, 3, 4]]).len(), 6);
+    }
+
+    #[test]
+    fn valve_picture_has_colour_and_outline() {
+        let mesh = DrawMesh {
+            points: vec![P3::new(0.0, 0.0, 0.0), P3::new(10.0, 0.0, 0.0), P3::new(0.0, 10.0, 0.0), P3::new(10.0, 10.0, 0.0)],
+            triangles: vec![[0, 1, 2], [1, 3, 2]],
+        };
+        let moved = DrawMesh { points: mesh.points.iter().map(|p| p + V3::new(2.0, 0.0, 0.0)).collect(), ..mesh.clone() };
+        let scalars = [0.0, 50.0, 50.0, 100.0];
+        let pic = ValvePicture {
+            deformed: &moved,
+            scalars: &scalars,
+            undeformed: &mesh,
+            range: (0.0, 100.0),
+            title: "test".into(),
+            bar_label: "von Mises [kPa]".into(),
+        };
+        let views = standard_views(V3::z(), V3::y());
+        let c = render_valve(&pic, &views[0], 400, 300);
+        let red = c.pixels.iter().filter(|p| p[0] > 150 && p[1] < 120 && p[2] < 120).count();
+        let blue = c.pixels.iter().filter(|p| p[2] > 120 && p[0] < 90).count();
+        let grey = c.pixels.iter().filter(|p| **p == OUTLINE).count();
+        assert!(red > 50 && blue > 50 && grey > 20, "red {red} blue {blue} grey {grey}");
+    }
+
+    #[test]
+    fn plot_draws_curves() {
+        let pts: Vec<(f64, f64)> = (0..20).map(|i| (i as f64 * 0.25, (i as f64).sqrt())).collect();
+        let c = plot_panels(
+            "t",
+            "time [s]",
+            &[Panel { y_label: "area [mm2]", curves: vec![Curve { label: "coaptation", colour: [200, 0, 0], points: &pts }] }],
+            600,
+            300,
+        );
+        assert!(c.pixels.iter().filter(|p| **p == [200, 0, 0]).count() > 100);
+    }
+}

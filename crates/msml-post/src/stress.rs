@@ -1,0 +1,330 @@
+//! Strain and stress of small-strain linear elasticity on tetrahedral results.
+//!
+//! ε = ½(∇u + ∇uᵀ) from the displacement gradient taken on the **reference** configuration (the original warped
+//! the mesh first and differentiated on the deformed geometry), σ = λ tr(ε) I + 2μ ε, von Mises
+//! σ_vM = √(3/2 σ_dev:σ_dev) and the largest principal stress. Units: with u in mm and λ, μ in kPa, stresses are kPa.
+//!
+//! P1 tets (4 nodes) give one constant tensor per cell. P2 tets (VTK quadratic tetra, 10 nodes, corners then edge
+//! midpoints (01, 12, 02, 03, 13, 23)) are isoparametric: the cell value is the mean over the 4-point Gauss rule,
+//! and nodal values are the element tensors evaluated at the node, averaged over the elements that share it.
+
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+
+use msml_geom::{CellKind, UnstructuredGrid, V3};
+
+/// Lamé constants \[kPa\].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lame {
+    /// λ \[kPa\].
+    pub lambda: f64,
+    /// μ (shear modulus) \[kPa\].
+    pub mu: f64,
+}
+
+impl Lame {
+    /// From Young's modulus E \[kPa\] and Poisson's ratio ν: λ = Eν/((1+ν)(1−2ν)), μ = E/(2(1+ν)).
+    pub fn from_young_poisson(e: f64, nu: f64) -> Lame {
+        Lame { lambda: e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)), mu: e / (2.0 * (1.0 + nu)) }
+    }
+    /// σ = λ tr(ε) I + 2μ ε.
+    pub fn stress(&self, strain: &Matrix3<f64>) -> Matrix3<f64> {
+        Matrix3::identity() * (self.lambda * strain.trace()) + strain * (2.0 * self.mu)
+    }
+}
+
+/// Von Mises equivalent stress of a symmetric tensor.
+pub fn von_mises(s: &Matrix3<f64>) -> f64 {
+    let (a, b, c) = (s[(0, 0)], s[(1, 1)], s[(2, 2)]);
+    let (xy, yz, xz) = (s[(0, 1)], s[(1, 2)], s[(0, 2)]);
+    (0.5 * ((a - b).powi(2) + (b - c).powi(2) + (c - a).powi(2)) + 3.0 * (xy * xy + yz * yz + xz * xz)).max(0.0).sqrt()
+}
+
+/// Largest eigenvalue of a symmetric tensor.
+pub fn max_principal(s: &Matrix3<f64>) -> f64 {
+    let sym = (s + s.transpose()) * 0.5;
+    SymmetricEigen::new(sym).eigenvalues.max()
+}
+
+/// Stress results of one step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StressField {
+    /// Per-cell von Mises \[kPa\] (0 for non-volume cells).
+    pub cell_von_mises: Vec<f64>,
+    /// Per-cell maximum principal stress \[kPa\].
+    pub cell_max_principal: Vec<f64>,
+    /// Per-point von Mises of the averaged nodal tensor \[kPa\] (0 on points of no volume cell).
+    pub point_von_mises: Vec<f64>,
+    /// Per-point maximum principal stress \[kPa\].
+    pub point_max_principal: Vec<f64>,
+}
+
+/// Errors of the stress computation.
+#[derive(Debug, thiserror::Error)]
+pub enum StressError {
+    /// A displacement vector per point is required.
+    #[error("E401: {points} points but {displacements} displacement vectors")]
+    Count { points: usize, displacements: usize },
+    /// A tetrahedron is degenerate or inverted in the reference configuration.
+    #[error("E402: cell {cell} is degenerate or inverted (Jacobian determinant {det:.3e})")]
+    Degenerate { cell: usize, det: f64 },
+    /// No tetrahedra to evaluate.
+    #[error("E403: the result mesh has no tetrahedra (P1 or P2)")]
+    NoVolumeCells,
+    /// Non-finite displacement.
+    #[error("E404: displacement of point {point} is not finite")]
+    NonFinite { point: usize },
+}
+
+const GAUSS_A: f64 = 0.585_410_196_624_968_5;
+const GAUSS_B: f64 = 0.138_196_601_125_010_5;
+/// 4-point Gauss rule on the reference tet, as (L1, L2, L3) (L0 = 1 − ΣL).
+const GAUSS4: [[f64; 3]; 4] =
+    [[GAUSS_B, GAUSS_B, GAUSS_B], [GAUSS_A, GAUSS_B, GAUSS_B], [GAUSS_B, GAUSS_A, GAUSS_B], [GAUSS_B, GAUSS_B, GAUSS_A]];
+/// VTK quadratic-tetra edge nodes 4..9 as corner pairs.
+const P2_EDGES: [(usize, usize); 6] = [(0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3)];
+
+/// Derivatives of the P2 shape functions with respect to the local coordinates (ξ1, ξ2, ξ3) = (L1, L2, L3).
+fn p2_local_gradients(l: [f64; 3]) -> [Vector3<f64>; 10] {
+    let bary = [1.0 - l[0] - l[1] - l[2], l[0], l[1], l[2]];
+    // dL_k/dξ_m: L0 → (-1,-1,-1), Lk → e_k.
+    let dl = [Vector3::new(-1.0, -1.0, -1.0), Vector3::x(), Vector3::y(), Vector3::z()];
+    let mut g = [Vector3::zeros(); 10];
+    for i in 0..4 {
+        g[i] = dl[i] * (4.0 * bary[i] - 1.0);
+    }
+    for (e, &(i, j)) in P2_EDGES.iter().enumerate() {
+        g[4 + e] = (dl[i] * bary[j] + dl[j] * bary[i]) * 4.0;
+    }
+    g
+}
+
+/// Displacement gradient H = ∂u/∂X and det J at local point `l` of a cell with `n` nodes (4 or 10).
+fn gradient_at(xs: &[V3], us: &[V3], l: [f64; 3]) -> (Matrix3<f64>, f64) {
+    let local: Vec<Vector3<f64>> = if xs.len() == 4 {
+        vec![Vector3::new(-1.0, -1.0, -1.0), Vector3::x(), Vector3::y(), Vector3::z()]
+    } else {
+        p2_local_gradients(l).to_vec()
+    };
+    // J_ab = Σ x_a dN/dξ_b
+    let mut j = Matrix3::zeros();
+    for (x, g) in xs.iter().zip(&local) {
+        j += x * g.transpose();
+    }
+    let det = j.determinant();
+    let jinv_t = match j.try_inverse() {
+        Some(inv) => inv.transpose(),
+        None => return (Matrix3::zeros(), 0.0),
+    };
+    let mut h = Matrix3::zeros();
+    for (u, g) in us.iter().zip(&local) {
+        let gx = jinv_t * g;
+        h += u * gx.transpose();
+    }
+    (h, det)
+}
+
+fn strain(h: &Matrix3<f64>) -> Matrix3<f64> {
+    (h + h.transpose()) * 0.5
+}
+
+/// Compute cell and point stresses for `u` (one vector per grid point) on the reference grid.
+pub fn compute_stress(grid: &UnstructuredGrid, u: &[V3], lame: Lame) -> Result<StressField, StressError> {
+    let np = grid.points.len();
+    if u.len() != np {
+        return Err(StressError::Count { points: np, displacements: u.len() });
+    }
+    if let Some(p) = u.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
+        return Err(StressError::NonFinite { point: p });
+    }
+    let nc = grid.num_cells();
+    let mut cell_vm = vec![0.0; nc];
+    let mut cell_mp = vec![0.0; nc];
+    let mut node_sum = vec![Matrix3::<f64>::zeros(); np];
+    let mut node_w = vec![0.0f64; np];
+    let mut any = false;
+    for c in 0..nc {
+        let kind = grid.kinds[c];
+        if kind != CellKind::Tetra && kind != CellKind::QuadraticTetra {
+            continue;
+        }
+        any = true;
+        let ids = grid.cell(c);
+        let xs: Vec<V3> = ids.iter().map(|&i| grid.points[i as usize].coords).collect();
+        let us: Vec<V3> = ids.iter().map(|&i| u[i as usize]).collect();
+        if kind == CellKind::Tetra {
+            let (h, det) = gradient_at(&xs, &us, [0.25; 3]);
+            if !(det > 0.0) {
+                return Err(StressError::Degenerate { cell: c, det });
+            }
+            let s = lame.stress(&strain(&h));
+            cell_vm[c] = von_mises(&s);
+            cell_mp[c] = max_principal(&s);
+            let w = det / 6.0;
+            for &i in ids {
+                node_sum[i as usize] += s * w;
+                node_w[i as usize] += w;
+            }
+        } else {
+            let mut vm = 0.0;
+            let mut mp = 0.0;
+            let mut vol = 0.0;
+            for q in GAUSS4 {
+                let (h, det) = gradient_at(&xs, &us, q);
+                if !(det > 0.0) {
+                    return Err(StressError::Degenerate { cell: c, det });
+                }
+                let s = lame.stress(&strain(&h));
+                vm += von_mises(&s) * 0.25;
+                mp += max_principal(&s) * 0.25;
+                vol += det / 24.0;
+            }
+            cell_vm[c] = vm;
+            cell_mp[c] = mp;
+            let node_local: [[f64; 3]; 10] = {
+                let corner = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+                let mut a = [[0.0; 3]; 10];
+                a[..4].copy_from_slice(&corner);
+                for (e, &(i, j)) in P2_EDGES.iter().enumerate() {
+                    for k in 0..3 {
+                        a[4 + e][k] = 0.5 * (corner[i][k] + corner[j][k]);
+                    }
+                }
+                a
+            };
+            for (n, &i) in ids.iter().enumerate() {
+                let (h, _) = gradient_at(&xs, &us, node_local[n]);
+                node_sum[i as usize] += lame.stress(&strain(&h)) * vol;
+                node_w[i as usize] += vol;
+            }
+        }
+    }
+    if !any {
+        return Err(StressError::NoVolumeCells);
+    }
+    let mut point_vm = vec![0.0; np];
+    let mut point_mp = vec![0.0; np];
+    for i in 0..np {
+        if node_w[i] > 0.0 {
+            let s = node_sum[i] / node_w[i];
+            point_vm[i] = von_mises(&s);
+            point_mp[i] = max_principal(&s);
+        }
+    }
+    Ok(StressField { cell_von_mises: cell_vm, cell_max_principal: cell_mp, point_von_mises: point_vm, point_max_principal: point_mp })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use msml_geom::P3;
+
+    /// Unit cube split into 6 positive tets (Kuhn), optionally with P2 edge nodes.
+    fn cube_grid(p2: bool) -> UnstructuredGrid {
+        let mut g = UnstructuredGrid::default();
+        for k in 0..2 {
+            for j in 0..2 {
+                for i in 0..2 {
+                    g.points.push(P3::new(i as f64 * 1.3, j as f64 * 0.7, k as f64 * 0.9));
+                }
+            }
+        }
+        let v = |i: usize, j: usize, k: usize| (i + 2 * j + 4 * k) as u32;
+        let paths = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
+        let mut tets = Vec::new();
+        for p in paths {
+            let mut c = [0usize; 3];
+            let mut verts = vec![v(0, 0, 0)];
+            for axis in p {
+                c[axis] = 1;
+                verts.push(v(c[0], c[1], c[2]));
+            }
+            let mut t = [verts[0], verts[1], verts[2], verts[3]];
+            let x = |i: u32| g.points[i as usize].coords;
+            let vol = (x(t[1]) - x(t[0])).cross(&(x(t[2]) - x(t[0]))).dot(&(x(t[3]) - x(t[0])));
+            if vol < 0.0 {
+                t.swap(2, 3);
+            }
+            tets.push(t);
+        }
+        let mut edge_node = std::collections::BTreeMap::new();
+        for t in tets {
+            if p2 {
+                let mut nodes = t.to_vec();
+                for (a, b) in P2_EDGES {
+                    let key = (t[a].min(t[b]), t[a].max(t[b]));
+                    let id = *edge_node.entry(key).or_insert_with(|| {
+                        let m = P3::from((g.points[key.0 as usize].coords + g.points[key.1 as usize].coords) * 0.5);
+                        g.points.push(m);
+                        (g.points.len() - 1) as u32
+                    });
+                    nodes.push(id);
+                }
+                g.push_cell(CellKind::QuadraticTetra, &nodes);
+            } else {
+                g.push_cell(CellKind::Tetra, &t);
+            }
+        }
+        g
+    }
+
+    fn check_linear_field(p2: bool) {
+        let g = cube_grid(p2);
+        let a = Matrix3::new(1e-3, 2e-3, -0.5e-3, 0.3e-3, -1e-3, 0.7e-3, 0.2e-3, 0.4e-3, 2e-3);
+        let u: Vec<V3> = g.points.iter().map(|p| a * p.coords + V3::new(0.3, -0.2, 0.1)).collect();
+        let lame = Lame::from_young_poisson(2350.0, 0.488);
+        let f = compute_stress(&g, &u, lame).unwrap();
+        let s = lame.stress(&((a + a.transpose()) * 0.5));
+        let vm = von_mises(&s);
+        let mp = max_principal(&s);
+        for c in 0..g.num_cells() {
+            assert!((f.cell_von_mises[c] - vm).abs() <= 1e-9 * vm, "cell {c}: {} vs {vm}", f.cell_von_mises[c]);
+            assert!((f.cell_max_principal[c] - mp).abs() <= 1e-9 * vm.max(mp.abs()));
+        }
+        for i in 0..g.points.len() {
+            assert!((f.point_von_mises[i] - vm).abs() <= 1e-9 * vm, "point {i}");
+        }
+    }
+
+    #[test]
+    fn linear_field_gives_exact_von_mises_p1() {
+        check_linear_field(false);
+    }
+
+    #[test]
+    fn linear_field_gives_exact_von_mises_p2() {
+        check_linear_field(true);
+    }
+
+    #[test]
+    fn rigid_translation_gives_zero_stress() {
+        for p2 in [false, true] {
+            let g = cube_grid(p2);
+            let u = vec![V3::new(3.0, -7.0, 11.0); g.points.len()];
+            let f = compute_stress(&g, &u, Lame { lambda: 32112.455, mu: 789.65 }).unwrap();
+            assert!(f.cell_von_mises.iter().chain(&f.point_von_mises).all(|&v| v.abs() < 1e-9));
+        }
+    }
+
+    #[test]
+    fn known_tensor_values() {
+        // uniaxial σxx = 100 → vM 100; pure shear τ = 10 → vM 10√3.
+        let s = Matrix3::new(100.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        assert!((von_mises(&s) - 100.0).abs() < 1e-12);
+        let t = Matrix3::new(0.0, 10.0, 0.0, 10.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        assert!((von_mises(&t) - 10.0 * 3f64.sqrt()).abs() < 1e-12);
+        assert!((max_principal(&t) - 10.0).abs() < 1e-12);
+        let l = Lame::from_young_poisson(2350.0, 0.488);
+        assert!((l.lambda - 32112.4551971).abs() < 1e-6 && (l.mu - 789.650537634).abs() < 1e-8);
+    }
+
+    #[test]
+    fn inverted_cell_and_count_errors() {
+        let mut g = cube_grid(false);
+        let u = vec![V3::zeros(); g.points.len()];
+        assert!(matches!(compute_stress(&g, &u[1..], Lame { lambda: 1.0, mu: 1.0 }), Err(StressError::Count { .. })));
+        let c = g.offsets[0];
+        g.connectivity.swap(c + 2, c + 3);
+        let e = compute_stress(&g, &u, Lame { lambda: 1.0, mu: 1.0 }).unwrap_err();
+        assert!(matches!(e, StressError::Degenerate { cell: 0, .. }), "{e}");
+    }
+}

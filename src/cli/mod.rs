@@ -1,0 +1,74 @@
+//! Subcommands other than `run`: `check`, `graph`, `alphabet`, `exporters`.
+
+pub mod alphabet;
+pub mod check;
+pub mod exporters;
+pub mod graph;
+
+use std::path::PathBuf;
+
+/// Exit code: success.
+pub const EXIT_OK: i32 = 0;
+/// Exit code: invalid input, nothing ran.
+pub const EXIT_INVALID: i32 = 1;
+/// Exit code: usage error.
+pub const EXIT_USAGE: i32 = 64;
+
+/// Parse `NAME=VALUE` (also `task.param=VALUE`) for `--set`.
+pub fn parse_set(s: &str) -> Result<(String, String), String> {
+    match s.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.to_string())),
+        _ => Err(format!("expected NAME=VALUE or TASK.PARAM=VALUE, got `{s}`")),
+    }
+}
+
+/// Options every command that reads an `.msml.xml` file shares.
+#[derive(Debug, Clone, clap::Args)]
+pub struct FileOptions {
+    /// The `.msml.xml` file.
+    pub file: PathBuf,
+    /// Exporter to check the scene against (default: hiflow3).
+    #[arg(long)]
+    pub exporter: Option<String>,
+    /// Treat advisory warnings (logical types, unknown element parameters, …) as errors.
+    #[arg(long)]
+    pub strict: bool,
+    /// Additional alphabet directory (searched recursively; overrides embedded definitions of the same name).
+    #[arg(long = "alphabet", value_name = "DIR")]
+    pub alphabet: Vec<PathBuf>,
+    /// Override a variable (`NAME=VALUE`) or a task attribute (`TASK.PARAM=VALUE`).
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set)]
+    pub set: Vec<(String, String)>,
+}
+
+impl FileOptions {
+    /// The core's check options for these command-line options (embedded alphabet included).
+    pub fn check_options(&self) -> msml_core::CheckOptions {
+        msml_core::CheckOptions {
+            file: self.file.clone(),
+            alphabet_dirs: self.alphabet.clone(),
+            embedded_alphabet: crate::embedded::embedded_alphabet(),
+            strict: self.strict,
+            exporter: self.exporter.clone(),
+            sets: self.set.clone(),
+            is_implemented: None,
+        }
+    }
+}
+
+/// Print diagnostics as text to stderr, followed by a one-line summary.
+pub fn print_diagnostics(diags: &[msml_core::Diagnostic]) {
+    for d in diags {
+        eprintln!("{}", d.render());
+    }
+    let errors = diags.iter().filter(|d| d.is_error()).count();
+    let warnings = diags.len() - errors;
+    if !diags.is_empty() {
+        eprintln!("{errors} error(s), {warnings} warning(s)");
+    }
+}
+
+/// `{"diagnostics":[…]}` for `--format json`.
+pub fn diagnostics_json(diags: &[msml_core::Diagnostic]) -> serde_json::Value {
+    serde_json::json!({ "diagnostics": diags.iter().map(|d| d.to_json()).collect::<Vec<_>>() })
+}

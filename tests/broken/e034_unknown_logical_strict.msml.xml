@@ -1,0 +1,7 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- E034: run with --strict -->
+<msml:msml xmlns:msml="http://sfb125.de/msml">
+    <variables>
+        <var name="v" value="a.vtk" physical="vtk" logical="TetrahedralVolumee"/>
+    </variables>
+</msml:msml>
