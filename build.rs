@@ -6,7 +6,9 @@ fn main() {
     let dir = root.join("alphabet");
     println!("cargo:rerun-if-changed={}", dir.display());
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "xml")).collect())
+        .map(|rd| {
+            rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "xml")).collect()
+        })
         .unwrap_or_default();
     files.sort();
     let mut out = String::from("/// Every `alphabet/*.xml` file: (file name, contents), sorted by name.\npub static EMBEDDED_ALPHABET: &[(&str, &str)] = &[\n");

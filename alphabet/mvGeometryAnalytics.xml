@@ -3,7 +3,7 @@
         bounding box, z = zmax + (zmax - zmin)/2, r = mean of the x and y half-extents (axis-aligned; writes
         mvGeometryInfo.txt). The other outputs are annulus metrics of the 16-landmark polygon of the segmentation and of
         the ring (mm, mm2), the per-landmark ring/annulus distance and leaflet metrics; all of them also go to
-        `<task>_annulus_metrics.json`. Definitions: docs/mvr.md. The original declared `geometry` as vector.int; it is
+        `TASK_annulus_metrics.json`. Definitions: docs/mvr.md. The original declared `geometry` as vector.int; it is
         a list of floats, declared as such here.</meta>
     <runtime>
         <rust crate="msml-mvr" operator="mvGeometryAnalytics"/>
@@ -11,6 +11,9 @@
     <input>
         <arg name="surface" logical="Mesh" physical="vtk"/>
         <arg name="ring" logical="object" physical="vtk"/>
+        <arg name="segmentation" logical="TriangularSurface" physical="vtp" optional="true">
+            <meta key="doc">The annotated segmentation for the annulus and leaflet metrics. The original pipeline binds the volume mesh to `surface`; when `surface` has no VertexIDs and this input is unbound, those metrics are NaN.</meta>
+        </arg>
     </input>
     <output>
         <arg name="geometry" logical="Geometry" physical="vector.float"/>

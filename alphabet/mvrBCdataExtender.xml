@@ -30,6 +30,9 @@
         <arg name="tipFactor" physical="float" optional="true" default="1.5">
             <meta key="doc">Spread of the papillary-muscle tips about the midpoint of the leaflet centroids.</meta>
         </arg>
+        <arg name="annulusClearance" physical="float" optional="true" default="0">
+            <meta key="doc">Leave out rim facets closer than this to an annulus point of the segmentation (IDs 0-16), so chordae attach to the free edge only [mm]; 0 = the original rim.</meta>
+        </arg>
         <arg name="directionModel" physical="str" optional="true" default="single-point">
             <meta key="doc">`single-point` (compatibility) or `pm-tips`.</meta>
         </arg>

@@ -190,7 +190,7 @@ pub fn print_dry_run(plan: &Plan, opts: &RunOptions) {
             }
         };
         let deps = if e.deps.is_empty() { String::new() } else { format!(" <- {}", e.deps.join(", ")) };
-        println!("{:>3}. {:<w$}  {:<26} {}{}", n + 1, e.id, what, format!("{} {}", e.kind, e.operator), deps);
+        println!("{:>3}. {:<w$}  {:<26} {} {}{}", n + 1, e.id, what, e.kind, e.operator, deps);
     }
     println!("{cached} cached, {run} would run");
 }

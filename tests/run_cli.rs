@@ -216,6 +216,7 @@ fn a_streaming_consumer_runs_while_its_producer_writes_steps() {
         post.start,
         sim.end
     );
+    assert!(post.streamed, "the manifest marks the streaming start");
     // Steps hold k², running sums 0, 1, 5, 14, 30.
     assert_eq!(std::fs::read_to_string(out.join("series_sums.txt")).unwrap(), "0\n1\n5\n14\n30\n");
     assert!(out.join("series/series.pvd.complete").exists());
@@ -294,7 +295,7 @@ fn bad_usage_exits_64() {
 fn ctrl_c_stops_the_run_with_130_and_leaves_no_partial_files() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let child = Command::new(env!("CARGO_BIN_EXE_msml"))
+    let mut child = Command::new(env!("CARGO_BIN_EXE_msml"))
         .current_dir(dir.path())
         .arg("run")
         .arg(fixture("slow.msml.xml"))
@@ -306,6 +307,9 @@ fn ctrl_c_stops_the_run_with_130_and_leaves_no_partial_files() {
     // The cache folder appears once the handler is installed and the scheduler started.
     let t0 = Instant::now();
     while !out.join(".msml-cache/tasks").exists() {
+        if child.try_wait().unwrap().is_some() {
+            panic!("msml exited before the run started: {}", text(&child.wait_with_output().unwrap()));
+        }
         assert!(t0.elapsed() < Duration::from_secs(60), "run did not start");
         std::thread::sleep(Duration::from_millis(20));
     }

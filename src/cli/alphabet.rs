@@ -16,6 +16,9 @@ pub struct AlphabetArgs {
     /// Additional alphabet directory (overrides embedded definitions of the same name).
     #[arg(long = "alphabet", value_name = "DIR", global = true)]
     pub alphabet: Vec<PathBuf>,
+    /// Use only the `--alphabet` directories, not the alphabet embedded in the binary.
+    #[arg(long, global = true)]
+    pub no_embedded_alphabet: bool,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text, global = true)]
     pub format: Format,
@@ -53,7 +56,10 @@ fn implemented(e: &EntryKind, name: &str) -> Option<bool> {
 
 /// Run `msml alphabet`.
 pub fn main(args: AlphabetArgs) -> i32 {
-    let (alphabet, diags): (Alphabet, _) = msml_core::load_alphabet(&args.alphabet, &crate::embedded::embedded_alphabet());
+    let (alphabet, diags): (Alphabet, _) = msml_core::load_alphabet(
+        &args.alphabet,
+        &if args.no_embedded_alphabet { Vec::new() } else { crate::embedded::embedded_alphabet() },
+    );
     let errors = diags.iter().any(|d| d.is_error());
     if !diags.is_empty() {
         print_diagnostics(&diags);
@@ -67,7 +73,10 @@ pub fn main(args: AlphabetArgs) -> i32 {
                         .values()
                         .map(|e| serde_json::json!({"name": e.name(), "kind": kind_of(&e.kind), "implemented": implemented(&e.kind, e.name()), "file": e.file.display().to_string()}))
                         .collect();
-                    println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "entries": v })).unwrap_or_default());
+                    println!(
+                        "{}",
+                        serde_json::to_string_pretty(&serde_json::json!({ "entries": v })).unwrap_or_default()
+                    );
                 }
                 Format::Text => {
                     for e in alphabet.entries.values() {
@@ -80,7 +89,11 @@ pub fn main(args: AlphabetArgs) -> i32 {
                     }
                 }
             }
-            if errors { EXIT_INVALID } else { EXIT_OK }
+            if errors {
+                EXIT_INVALID
+            } else {
+                EXIT_OK
+            }
         }
         AlphabetCmd::Show { name } => {
             let Some(e) = alphabet.entries.get(name) else {
@@ -133,8 +146,13 @@ pub fn main(args: AlphabetArgs) -> i32 {
                             if !o.doc.is_empty() {
                                 println!("  {}", o.doc);
                             }
-                            println!("  implemented in this build: {}", if find_operator(&o.name).is_some() { "yes" } else { "no" });
-                            for (title, list) in [("inputs", &o.inputs), ("outputs", &o.outputs), ("parameters", &o.parameters)] {
+                            println!(
+                                "  implemented in this build: {}",
+                                if find_operator(&o.name).is_some() { "yes" } else { "no" }
+                            );
+                            for (title, list) in
+                                [("inputs", &o.inputs), ("outputs", &o.outputs), ("parameters", &o.parameters)]
+                            {
                                 println!("  {title}:");
                                 for a in list {
                                     println!("{}", line(a));
@@ -153,7 +171,11 @@ pub fn main(args: AlphabetArgs) -> i32 {
                     }
                 }
             }
-            if errors { EXIT_INVALID } else { EXIT_OK }
+            if errors {
+                EXIT_INVALID
+            } else {
+                EXIT_OK
+            }
         }
     }
 }

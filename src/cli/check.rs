@@ -25,11 +25,14 @@ pub struct CheckArgs {
 pub fn main(args: CheckArgs) -> i32 {
     let outcome = msml_core::check(&args.opts.check_options());
     match args.format {
-        Format::Json => println!("{}", serde_json::to_string_pretty(&diagnostics_json(&outcome.diagnostics)).unwrap_or_default()),
+        Format::Json => {
+            println!("{}", serde_json::to_string_pretty(&diagnostics_json(&outcome.diagnostics)).unwrap_or_default())
+        }
         Format::Text => {
             print_diagnostics(&outcome.diagnostics);
             if let Some(plan) = &outcome.plan {
-                let conv = plan.tasks.iter().filter(|t| matches!(t.kind, msml_core::TaskKind::Converter { .. })).count();
+                let conv =
+                    plan.tasks.iter().filter(|t| matches!(t.kind, msml_core::TaskKind::Converter { .. })).count();
                 println!(
                     "ok: {} — {} task(s), {} converter(s){}",
                     args.opts.file.display(),
@@ -40,5 +43,9 @@ pub fn main(args: CheckArgs) -> i32 {
             }
         }
     }
-    if outcome.plan.is_some() { EXIT_OK } else { EXIT_INVALID }
+    if outcome.plan.is_some() {
+        EXIT_OK
+    } else {
+        EXIT_INVALID
+    }
 }

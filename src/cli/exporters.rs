@@ -40,7 +40,8 @@ pub fn main(args: ExportersArgs) -> i32 {
             }
             for r in regs {
                 let f = (r.features)();
-                let aliases = if r.aliases.is_empty() { String::new() } else { format!(" (aliases: {})", r.aliases.join(", ")) };
+                let aliases =
+                    if r.aliases.is_empty() { String::new() } else { format!(" (aliases: {})", r.aliases.join(", ")) };
                 println!("{} {}{} — {}", r.name, r.version, aliases, r.description);
                 println!("  elements:          {}", f.element_tags.join(", "));
                 println!("  linearSolver:      {}", f.linear_solvers.join(", "));

@@ -69,10 +69,13 @@ fn edges(plan: &Plan) -> (Vec<(String, String)>, Vec<Edge>) {
                 }
                 Binding::Const(Value::File(p)) if t.inputs.contains_key(slot) => {
                     let name = p.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-                    let id = format!("f{}", files.iter().position(|f| f.1 == name).unwrap_or_else(|| {
-                        files.push((format!("f{}", files.len()), name.clone()));
-                        files.len() - 1
-                    }));
+                    let id = format!(
+                        "f{}",
+                        files.iter().position(|f| f.1 == name).unwrap_or_else(|| {
+                            files.push((format!("f{}", files.len()), name.clone()));
+                            files.len() - 1
+                        })
+                    );
                     out.push(Edge { from: id, to: i, label: slot.clone() });
                 }
                 Binding::Const(_) => {}

@@ -36,6 +36,9 @@ pub struct FileOptions {
     /// Additional alphabet directory (searched recursively; overrides embedded definitions of the same name).
     #[arg(long = "alphabet", value_name = "DIR")]
     pub alphabet: Vec<PathBuf>,
+    /// Use only the `--alphabet` directories, not the alphabet embedded in the binary.
+    #[arg(long)]
+    pub no_embedded_alphabet: bool,
     /// Override a variable (`NAME=VALUE`) or a task attribute (`TASK.PARAM=VALUE`).
     #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set)]
     pub set: Vec<(String, String)>,
@@ -47,7 +50,11 @@ impl FileOptions {
         msml_core::CheckOptions {
             file: self.file.clone(),
             alphabet_dirs: self.alphabet.clone(),
-            embedded_alphabet: crate::embedded::embedded_alphabet(),
+            embedded_alphabet: if self.no_embedded_alphabet {
+                Vec::new()
+            } else {
+                crate::embedded::embedded_alphabet()
+            },
             strict: self.strict,
             exporter: self.exporter.clone(),
             sets: self.set.clone(),

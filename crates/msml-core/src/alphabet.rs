@@ -285,8 +285,12 @@ pub(crate) fn check_attrs(el: &XmlElement, allowed: &[&str], diags: &mut Vec<Dia
             continue;
         }
         diags.push(
-            Diagnostic::error("E003", Some(a.span.clone()), format!("unknown attribute `{}` on `<{}>`", a.name, el.name))
-                .with_help(format!("valid attributes: {}", list_names(allowed.iter().copied()))),
+            Diagnostic::error(
+                "E003",
+                Some(a.span.clone()),
+                format!("unknown attribute `{}` on `<{}>`", a.name, el.name),
+            )
+            .with_help(format!("valid attributes: {}", list_names(allowed.iter().copied()))),
         );
     }
 }
@@ -369,8 +373,12 @@ fn parse_entry(file: &Path, root: &XmlElement, diags: &mut Vec<Diagnostic>) -> O
                     "basic" => Category::Basic,
                     v => {
                         diags.push(
-                            Diagnostic::error("E031", Some(a.value_span.clone()), format!("unknown element category `{v}`"))
-                                .with_help("valid: `material`, `constraint`, `output`, `basic`"),
+                            Diagnostic::error(
+                                "E031",
+                                Some(a.value_span.clone()),
+                                format!("unknown element category `{v}`"),
+                            )
+                            .with_help("valid: `material`, `constraint`, `output`, `basic`"),
                         );
                         Category::Basic
                     }
@@ -379,8 +387,12 @@ fn parse_entry(file: &Path, root: &XmlElement, diags: &mut Vec<Diagnostic>) -> O
             let quantity = root.attr("quantity").map(|a| a.value.clone()).unwrap_or_else(|| "single".into());
             if let Some(a) = root.attr("quantity").filter(|a| a.value != "single" && a.value != "multi") {
                 diags.push(
-                    Diagnostic::error("E031", Some(a.value_span.clone()), format!("unknown element quantity `{}`", a.value))
-                        .with_help("valid: `single`, `multi`"),
+                    Diagnostic::error(
+                        "E031",
+                        Some(a.value_span.clone()),
+                        format!("unknown element quantity `{}`", a.value),
+                    )
+                    .with_help("valid: `single`, `multi`"),
                 );
             }
             let mut el = ElementDef { name, category, quantity, description: String::new(), parameters: Vec::new() };
@@ -392,7 +404,11 @@ fn parse_entry(file: &Path, root: &XmlElement, diags: &mut Vec<Diagnostic>) -> O
                     "inputs" => {
                         read_args(c, diags);
                     }
-                    _ => diags.push(unexpected(c, "an element definition", &["description", "meta", "parameters", "inputs"])),
+                    _ => diags.push(unexpected(
+                        c,
+                        "an element definition",
+                        &["description", "meta", "parameters", "inputs"],
+                    )),
                 }
             }
             let mut seen = BTreeMap::new();
@@ -495,8 +511,12 @@ fn read_args(list: &XmlElement, diags: &mut Vec<Diagnostic>) -> Vec<ArgDef> {
         let physical = types::physical_name(&phys.value);
         if physical.is_none() {
             diags.push(
-                Diagnostic::error("E032", Some(phys.value_span.clone()), format!("unknown physical type `{}`", phys.value))
-                    .with_opt_help(did_you_mean(&phys.value, types::physical().spellings())),
+                Diagnostic::error(
+                    "E032",
+                    Some(phys.value_span.clone()),
+                    format!("unknown physical type `{}`", phys.value),
+                )
+                .with_opt_help(did_you_mean(&phys.value, types::physical().spellings())),
             );
         }
         let logical = a.attr("logical").and_then(|l| {
@@ -507,12 +527,16 @@ fn read_args(list: &XmlElement, diags: &mut Vec<Diagnostic>) -> Vec<ArgDef> {
                 Some(d) => Some(d.name.to_string()),
                 None => {
                     diags.push(
-                        Diagnostic::warning("W031", Some(l.value_span.clone()), format!("unknown logical type `{}`", l.value))
-                            .with_help(
-                                did_you_mean(&l.value, types::logical().spellings())
-                                    .map(|h| format!("{h} (an unknown logical type matches anything)"))
-                                    .unwrap_or_else(|| "an unknown logical type matches anything".into()),
-                            ),
+                        Diagnostic::warning(
+                            "W031",
+                            Some(l.value_span.clone()),
+                            format!("unknown logical type `{}`", l.value),
+                        )
+                        .with_help(
+                            did_you_mean(&l.value, types::logical().spellings())
+                                .map(|h| format!("{h} (an unknown logical type matches anything)"))
+                                .unwrap_or_else(|| "an unknown logical type matches anything".into()),
+                        ),
                     );
                     Some(l.value.clone())
                 }
@@ -548,7 +572,11 @@ fn read_args(list: &XmlElement, diags: &mut Vec<Diagnostic>) -> Vec<ArgDef> {
         if let (Some(d), Some(p)) = (a.attr("default"), physical) {
             if !types::is_file_type(p) {
                 if let Err(m) = types::convert_str(&d.value, p, Path::new("/")) {
-                    diags.push(Diagnostic::error("E031", Some(d.value_span.clone()), format!("default of `{name}`: {m}")));
+                    diags.push(Diagnostic::error(
+                        "E031",
+                        Some(d.value_span.clone()),
+                        format!("default of `{name}`: {m}"),
+                    ));
                 }
             }
         }
@@ -615,7 +643,8 @@ mod tests {
                 .to_string(),
         )];
         let (_, d) = load_alphabet(&[], &emb);
-        let codes: Vec<_> = d.iter().map(|d| (d.code, d.span.as_ref().unwrap().line, d.span.as_ref().unwrap().column)).collect();
+        let codes: Vec<_> =
+            d.iter().map(|d| (d.code, d.span.as_ref().unwrap().line, d.span.as_ref().unwrap().column)).collect();
         assert!(codes.contains(&("E032", 2, 33)), "{codes:?}");
         assert!(codes.contains(&("E003", 2, 39)), "{codes:?}");
         assert!(codes.contains(&("E002", 3, 2)), "{codes:?}");

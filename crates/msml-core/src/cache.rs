@@ -89,8 +89,11 @@ fn collect_files(root: &Path, dir: &Path, out: &mut Vec<(String, PathBuf)>) -> i
 /// the run is hashed again).
 #[derive(Default)]
 pub struct DigestMemo {
-    map: Mutex<BTreeMap<PathBuf, (u64, Option<SystemTime>, String)>>,
+    map: Mutex<BTreeMap<PathBuf, Stamped>>,
 }
+
+/// A digest with the (size, mtime) it was computed for.
+type Stamped = (u64, Option<SystemTime>, String);
 
 impl DigestMemo {
     /// The digest of `path` (file or folder).

@@ -18,8 +18,8 @@
 //! (e.g. the BC producers' `outputFilename`, which names a side file). When a target's extension denotes a subtype
 //! of the declared output type (`mvImage.vti` for `file.vtk`), the output carries that subtype.
 
-use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 use std::cmp::Reverse;
+use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 use std::path::{Component, Path, PathBuf};
 
 use petgraph::graph::{DiGraph, NodeIndex};
@@ -172,6 +172,8 @@ struct Node {
     order: u64,
     /// The operator is unknown (already reported): references to this task are not reported again.
     unknown: bool,
+    /// Side files named by target parameters without a file output (path, location), for the path checks.
+    side_files: Vec<(PathBuf, Span)>,
 }
 
 /// What a reference resolved to.
@@ -260,8 +262,8 @@ impl<'a> Linker<'a> {
         for (i, t) in file.workflow.iter().enumerate() {
             if let Some(&prev) = self.task_ids.get(&t.id) {
                 let ps = self.nodes[prev].span.clone();
-                self.err("E015", &t.id_span, format!("duplicate task id `{}`", t.id))
-                    .help = Some(format!("first declared at {}:{}:{}", ps.file.display(), ps.line, ps.column));
+                self.err("E015", &t.id_span, format!("duplicate task id `{}`", t.id)).help =
+                    Some(format!("first declared at {}:{}:{}", ps.file.display(), ps.line, ps.column));
             } else {
                 self.task_ids.insert(t.id.clone(), i);
             }
@@ -277,8 +279,12 @@ impl<'a> Linker<'a> {
             } else if !self.implemented(&t.operator) {
                 let name = t.operator.clone();
                 self.reported_unimplemented.insert(name.clone());
-                self.err("E060", &t.span, format!("operator `{name}` is in the alphabet but not implemented in this build"))
-                    .help = Some("link the crate that registers it, or remove the task".into());
+                self.err(
+                    "E060",
+                    &t.span,
+                    format!("operator `{name}` is in the alphabet but not implemented in this build"),
+                )
+                .help = Some("link the crate that registers it, or remove the task".into());
             }
             let unknown = op.is_none();
             ops.push(op);
@@ -293,6 +299,7 @@ impl<'a> Linker<'a> {
                 out_spans: BTreeMap::new(),
                 order: (i as u64 + 1) * 16,
                 unknown,
+                side_files: Vec::new(),
             });
         }
         // Scene output ids become outputs of the exporter node.
@@ -302,7 +309,8 @@ impl<'a> Linker<'a> {
                     let Some(id) = &e.id else { continue };
                     if let Some(prev) = self.scene_outputs.get(&id.value) {
                         let h = format!("first declared at {}:{}", prev.line, prev.column);
-                        self.err("E005", &id.value_span, format!("duplicate scene output id `{}`", id.value)).help = Some(h);
+                        self.err("E005", &id.value_span, format!("duplicate scene output id `{}`", id.value)).help =
+                            Some(h);
                     } else {
                         self.scene_outputs.insert(id.value.clone(), id.value_span.clone());
                     }
@@ -320,8 +328,8 @@ impl<'a> Linker<'a> {
             if exporter_reg.is_none() {
                 let names: Vec<&str> = registered_exporters().iter().map(|r| r.name).collect();
                 let span = file.span.clone();
-                self.err("E062", &span, format!("exporter `{exporter_name}` is not available in this build"))
-                    .help = Some(format!("registered exporters: {}", list_names(names)));
+                self.err("E062", &span, format!("exporter `{exporter_name}` is not available in this build")).help =
+                    Some(format!("registered exporters: {}", list_names(names)));
             }
         }
         if file.scene.is_some() {
@@ -342,6 +350,7 @@ impl<'a> Linker<'a> {
                 out_spans: BTreeMap::new(),
                 order: u64::MAX / 2,
                 unknown: false,
+                side_files: Vec::new(),
             });
         }
         for (i, t) in file.workflow.iter().enumerate() {
@@ -362,7 +371,9 @@ impl<'a> Linker<'a> {
             for n in features::unsupported(&needed, &set) {
                 let span = n.span.clone().unwrap_or(file.span.clone());
                 let help = match &n.feature {
-                    features::Feature::ElementTag(_) => format!("supported elements: {}", list_names(set.element_tags.iter().copied())),
+                    features::Feature::ElementTag(_) => {
+                        format!("supported elements: {}", list_names(set.element_tags.iter().copied()))
+                    }
                     features::Feature::Enum(k, _) => {
                         let l: &[&str] = match k {
                             EnumKind::LinearSolver => set.linear_solvers,
@@ -430,13 +441,19 @@ impl<'a> Linker<'a> {
     fn apply_sets(&mut self, file: &mut MsmlFile) {
         for (i, (name, value)) in self.opts.sets.iter().enumerate() {
             let sp = set_span(i);
-            let fake = |n: &str| XmlAttr { name: n.to_string(), value: value.clone(), span: sp.clone(), value_span: sp.clone() };
+            let fake = |n: &str| XmlAttr {
+                name: n.to_string(),
+                value: value.clone(),
+                span: sp.clone(),
+                value_span: sp.clone(),
+            };
             if let Some((task, param)) = name.split_once('.') {
                 let Some(t) = file.workflow.iter_mut().find(|t| t.id == task) else {
                     let ids: Vec<String> = file.workflow.iter().map(|t| t.id.clone()).collect();
                     let help = did_you_mean(task, ids.iter().map(String::as_str));
                     self.diags.push(
-                        Diagnostic::error("E080", None, format!("--set {name}={value}: no task `{task}`")).with_opt_help(help),
+                        Diagnostic::error("E080", None, format!("--set {name}={value}: no task `{task}`"))
+                            .with_opt_help(help),
                     );
                     continue;
                 };
@@ -467,9 +484,12 @@ impl<'a> Linker<'a> {
                 continue;
             }
             let names: Vec<String> = file.variables.iter().map(|v| v.name.clone()).collect();
-            let help = did_you_mean(name, names.iter().map(String::as_str))
-                .unwrap_or_else(|| format!("variables: {}; or use `--set TASK.PARAM=VALUE`", list_names(names.iter().map(String::as_str))));
-            self.diags.push(Diagnostic::error("E080", None, format!("--set {name}={value}: no variable `{name}`")).with_help(help));
+            let help = did_you_mean(name, names.iter().map(String::as_str)).unwrap_or_else(|| {
+                format!("variables: {}; or use `--set TASK.PARAM=VALUE`", list_names(names.iter().map(String::as_str)))
+            });
+            self.diags.push(
+                Diagnostic::error("E080", None, format!("--set {name}={value}: no variable `{name}`")).with_help(help),
+            );
         }
     }
 
@@ -571,7 +591,11 @@ impl<'a> Linker<'a> {
             let path = PathBuf::from(&name);
             if name.trim().is_empty() {
                 self.err("E031", &span, format!("output `{}` of task `{}` has an empty file name", o.name, t.id));
-            } else if path.is_absolute() || path.components().any(|c| matches!(c, Component::ParentDir | Component::RootDir | Component::Prefix(_))) {
+            } else if path.is_absolute()
+                || path
+                    .components()
+                    .any(|c| matches!(c, Component::ParentDir | Component::RootDir | Component::Prefix(_)))
+            {
                 self.err("E051", &span, format!("output file `{name}` of task `{}` escapes the output folder", t.id))
                     .help = Some("use a plain relative name; outputs always go to the output folder (-o DIR)".into());
             }
@@ -587,6 +611,30 @@ impl<'a> Linker<'a> {
             outs.push(OutPort { name: o.name.clone(), physical, logical: o.logical.clone(), path: Some(path) });
         }
         self.nodes[i].outputs = outs;
+        // Target parameters without a file output name side files the task writes (the BC producers'
+        // `dbcdata.xml`): they take part in the path checks, with their constant value or default.
+        for p in targets.iter().filter(|p| !pairs.iter().any(|(x, _)| *x == p.name)) {
+            let (name, span) = match t.attrs.iter().find(|a| a.name == p.name) {
+                Some(a) => match refs::parse_value(&a.value) {
+                    Ok(RefExpr::Const(v)) => (v, a.value_span.clone()),
+                    _ => continue,
+                },
+                None => match &p.default {
+                    Some(d) => (d.clone(), t.span.clone()),
+                    None => continue,
+                },
+            };
+            let path = PathBuf::from(&name);
+            if path.is_absolute()
+                || path
+                    .components()
+                    .any(|c| matches!(c, Component::ParentDir | Component::RootDir | Component::Prefix(_)))
+            {
+                self.err("E051", &span, format!("file `{name}` of task `{}` escapes the output folder", t.id)).help =
+                    Some("use a plain relative name; outputs always go to the output folder (-o DIR)".into());
+            }
+            self.nodes[i].side_files.push((path, span));
+        }
     }
 
     /// A target parameter's file name at plan time: constants, or interpolations of earlier tasks' file outputs
@@ -629,7 +677,9 @@ impl<'a> Linker<'a> {
                                 &a.value_span_at(r.at),
                                 format!("output file name `{}` cannot be determined before running", a.value),
                             )
-                            .help = Some("a file name may interpolate variables and file outputs of earlier tasks only".into());
+                            .help = Some(
+                                "a file name may interpolate variables and file outputs of earlier tasks only".into(),
+                            );
                             return None;
                         }
                     }
@@ -650,7 +700,9 @@ impl<'a> Linker<'a> {
                 let near = did_you_mean(&a.name, valid.iter().copied());
                 let help = match near {
                     Some(n) => format!("{n} valid: {}", list_names(valid.iter().copied())),
-                    None => format!("valid inputs and parameters of `{}`: {}", op.name, list_names(valid.iter().copied())),
+                    None => {
+                        format!("valid inputs and parameters of `{}`: {}", op.name, list_names(valid.iter().copied()))
+                    }
                 };
                 let msg = if op.output(&a.name).is_some() {
                     format!("`{}` is an output of `{}`; outputs cannot be bound", a.name, op.name)
@@ -675,7 +727,11 @@ impl<'a> Linker<'a> {
         }
         // Defaults for every slot; required ones must be bound.
         for (arg, is_input) in op.inputs.iter().map(|a| (a, true)).chain(op.parameters.iter().map(|a| (a, false))) {
-            let bound = if is_input { self.nodes[i].inputs.contains_key(&arg.name) } else { self.nodes[i].params.contains_key(&arg.name) };
+            let bound = if is_input {
+                self.nodes[i].inputs.contains_key(&arg.name)
+            } else {
+                self.nodes[i].params.contains_key(&arg.name)
+            };
             if bound || t.attrs.iter().any(|a| a.name == arg.name) {
                 continue;
             }
@@ -703,8 +759,14 @@ impl<'a> Linker<'a> {
         let expr = match refs::parse_value(&a.value) {
             Ok(e) => e,
             Err(e) => {
-                self.err("E020", &a.value_span_at(e.at), format!("malformed reference in `{}`: {}", a.name, e.message))
-                    .help = Some("write `${id}` or `${id.port}`; text around references is only allowed in string values".into());
+                self.err(
+                    "E020",
+                    &a.value_span_at(e.at),
+                    format!("malformed reference in `{}`: {}", a.name, e.message),
+                )
+                .help = Some(
+                    "write `${id}` or `${id.port}`; text around references is only allowed in string values".into(),
+                );
                 return None;
             }
         };
@@ -725,7 +787,10 @@ impl<'a> Linker<'a> {
                     self.err(
                         "E025",
                         &a.value_span,
-                        format!("{} is `{}`: text around a reference is only allowed in string values", slot.owner, slot.physical),
+                        format!(
+                            "{} is `{}`: text around a reference is only allowed in string values",
+                            slot.owner, slot.physical
+                        ),
                     )
                     .help = Some("bind the whole value: `${id}` or `${id.port}`".into());
                     return None;
@@ -735,19 +800,23 @@ impl<'a> Linker<'a> {
                     match p {
                         Part::Text(t) => pieces.push(Piece::Text(t)),
                         Part::Ref(r) => match self.resolve(&r, a)? {
-                            Source::Task { node, port } => {
-                                pieces.push(Piece::Ref { task: node, port: self.nodes[node].outputs[port].name.clone() })
-                            }
+                            Source::Task { node, port } => pieces
+                                .push(Piece::Ref { task: node, port: self.nodes[node].outputs[port].name.clone() }),
                             Source::Var(v) => pieces.push(Piece::Text(render_value_text(&self.vars[&v].value))),
                             Source::SceneOut(id) => {
-                                self.err("E025", &a.value_span_at(r.at), format!("scene output `{id}` cannot be interpolated into text"));
+                                self.err(
+                                    "E025",
+                                    &a.value_span_at(r.at),
+                                    format!("scene output `{id}` cannot be interpolated into text"),
+                                );
                                 return None;
                             }
                         },
                     }
                 }
                 if pieces.iter().all(|p| matches!(p, Piece::Text(_))) {
-                    let s: String = pieces.iter().map(|p| if let Piece::Text(t) = p { t.as_str() } else { "" }).collect();
+                    let s: String =
+                        pieces.iter().map(|p| if let Piece::Text(t) = p { t.as_str() } else { "" }).collect();
                     return Some(Binding::Const(Value::Str(s)));
                 }
                 Some(Binding::Interp(pieces))
@@ -765,8 +834,12 @@ impl<'a> Linker<'a> {
             .filter_map(|(b, k)| b.then_some(*k))
             .collect();
         if kinds.len() > 1 {
-            self.err("E022", &span, format!("ambiguous reference `${{{}}}`: it names a {}", r.id, kinds.join(" and a ")))
-                .help = Some("rename one of them so every id is unique".into());
+            self.err(
+                "E022",
+                &span,
+                format!("ambiguous reference `${{{}}}`: it names a {}", r.id, kinds.join(" and a ")),
+            )
+            .help = Some("rename one of them so every id is unique".into());
             return None;
         }
         if let Some(n) = task {
@@ -786,7 +859,10 @@ impl<'a> Linker<'a> {
                         let near = did_you_mean(p, ports.iter().map(String::as_str));
                         let list = format!("outputs of `{}`: {}", r.id, list_names(ports.iter().map(String::as_str)));
                         self.err("E023", &span, format!("task `{}` has no output `{p}`", r.id)).help =
-                            Some(match near { Some(n) => format!("{n} {list}"), None => list });
+                            Some(match near {
+                                Some(n) => format!("{n} {list}"),
+                                None => list,
+                            });
                         return None;
                     }
                 },
@@ -813,6 +889,7 @@ impl<'a> Linker<'a> {
 
     fn logical_check(&mut self, from_desc: &str, from: Option<&str>, slot: &Slot<'_>, span: &Span) {
         if !types::logical_le(from, slot.logical) {
+            let from = from.map(|f| if f == "Top" { "object" } else { f });
             self.warn(
                 "W030",
                 span,
@@ -836,8 +913,20 @@ impl<'a> Linker<'a> {
             Source::Var(name) => {
                 let v = self.vars[&name].clone();
                 self.logical_check(&desc, v.logical.as_deref(), slot, &span);
-                if types::is_file_type(slot.physical) && types::is_file_type(v.physical) && !types::physical_le(v.physical, slot.physical) {
-                    return self.convert_edge(Binding::Const(v.value.clone()), &format!("var:{name}"), v.physical, slot, &span, &desc, consumer, file_stem_of(&v.value));
+                if types::is_file_type(slot.physical)
+                    && types::is_file_type(v.physical)
+                    && !types::physical_le(v.physical, slot.physical)
+                {
+                    return self.convert_edge(
+                        Binding::Const(v.value.clone()),
+                        &format!("var:{name}"),
+                        v.physical,
+                        slot,
+                        &span,
+                        &desc,
+                        consumer,
+                        file_stem_of(&v.value),
+                    );
                 }
                 match types::convert_value(&v.value, slot.physical, &self.base_dir) {
                     Ok(val) => Some(Binding::Const(val)),
@@ -850,7 +939,14 @@ impl<'a> Linker<'a> {
             Source::SceneOut(id) => {
                 let x = self.exporter_node?;
                 if !types::physical_le("VTK", slot.physical) && slot.physical != "str" {
-                    self.err("E030", &span, format!("type mismatch: scene output {desc} is a `VTK` series but {} is `{}`", slot.owner, slot.physical));
+                    self.err(
+                        "E030",
+                        &span,
+                        format!(
+                            "type mismatch: scene output {desc} is a `VTK` series but {} is `{}`",
+                            slot.owner, slot.physical
+                        ),
+                    );
                     return None;
                 }
                 Some(Binding::Ref { task: x, port: id })
@@ -863,7 +959,16 @@ impl<'a> Linker<'a> {
                     return Some(b);
                 }
                 let stem = out.path.as_ref().and_then(|p| p.file_stem()).map(|s| s.to_string_lossy().into_owned());
-                self.convert_edge(b, &format!("task:{node}:{}", out.name), out.physical, slot, &span, &desc, consumer, stem)
+                self.convert_edge(
+                    b,
+                    &format!("task:{node}:{}", out.name),
+                    out.physical,
+                    slot,
+                    &span,
+                    &desc,
+                    consumer,
+                    stem,
+                )
             }
         }
     }
@@ -895,8 +1000,12 @@ impl<'a> Linker<'a> {
             } else {
                 format!("converters producing `{}` (none accepts `{from}`): {}", slot.physical, cands.join(", "))
             };
-            self.err("E030", span, format!("type mismatch: {desc} is `{from}` but {} expects `{}`", slot.owner, slot.physical))
-                .help = Some(help);
+            self.err(
+                "E030",
+                span,
+                format!("type mismatch: {desc} is `{from}` but {} expects `{}`", slot.owner, slot.physical),
+            )
+            .help = Some(help);
             return None;
         };
         let mut cur = source;
@@ -913,7 +1022,11 @@ impl<'a> Linker<'a> {
                     let to = types::physical_name(c.to).unwrap_or(c.to);
                     let from = types::physical_name(c.from).unwrap_or(c.from);
                     if !self.implemented(c.operator) && self.reported_unimplemented.insert(c.operator.to_string()) {
-                        self.err("E060", span, format!("converter operator `{}` is not implemented in this build", c.operator));
+                        self.err(
+                            "E060",
+                            span,
+                            format!("converter operator `{}` is not implemented in this build", c.operator),
+                        );
                     }
                     let Some(input) = op.inputs.first() else {
                         self.err("E030", span, format!("converter operator `{}` declares no input", c.operator));
@@ -951,17 +1064,14 @@ impl<'a> Linker<'a> {
                         out_spans,
                         order,
                         unknown: false,
+                        side_files: Vec::new(),
                     });
                     self.conv_cache.insert(ck, n);
                     n
                 }
             };
-            let out_name = self.nodes[n]
-                .outputs
-                .iter()
-                .find(|o| o.path.is_some())
-                .map(|o| o.name.clone())
-                .unwrap_or_default();
+            let out_name =
+                self.nodes[n].outputs.iter().find(|o| o.path.is_some()).map(|o| o.name.clone()).unwrap_or_default();
             cur = Binding::Ref { task: n, port: out_name.clone() };
             cur_key = format!("task:{n}:{out_name}");
             cur_stem = format!("{cur_stem}_auto_converted");
@@ -989,9 +1099,15 @@ impl<'a> Linker<'a> {
                 .sets
                 .iter()
                 .filter_map(|g| {
-                    let slot = Slot { physical: "ListI", logical: Some("IndexSet"), owner: format!("index group `{}`", g.id) };
+                    let slot =
+                        Slot { physical: "ListI", logical: Some("IndexSet"), owner: format!("index group `{}`", g.id) };
                     let b = self.bind_scene_value(&slot, &g.indices, consumer)?;
-                    Some(IndexGroup { set_kind: g.set_kind.clone(), id: g.id.clone(), indices: b, span: g.span.clone() })
+                    Some(IndexGroup {
+                        set_kind: g.set_kind.clone(),
+                        id: g.id.clone(),
+                        indices: b,
+                        span: g.span.clone(),
+                    })
                 })
                 .collect();
             let mut auto = 0usize;
@@ -1000,10 +1116,15 @@ impl<'a> Linker<'a> {
                 .iter()
                 .map(|r| {
                     let indices = r.indices.as_ref().and_then(|a| {
-                        let slot = Slot { physical: "ListI", logical: Some("IndexSet"), owner: format!("region `{}`", r.id) };
+                        let slot =
+                            Slot { physical: "ListI", logical: Some("IndexSet"), owner: format!("region `{}`", r.id) };
                         self.bind_scene_value(&slot, a, consumer)
                     });
-                    let elements = r.elements.iter().filter_map(|e| self.scene_element(e, Category::Material, &mut auto, consumer)).collect();
+                    let elements = r
+                        .elements
+                        .iter()
+                        .filter_map(|e| self.scene_element(e, Category::Material, &mut auto, consumer))
+                        .collect();
                     MaterialRegion { id: r.id.clone(), indices, elements, span: r.span.clone() }
                 })
                 .collect();
@@ -1015,11 +1136,16 @@ impl<'a> Linker<'a> {
                         Some(a) => self.resolve_step(a, env),
                         None => String::new(),
                     };
-                    let elements = c.elements.iter().filter_map(|e| self.scene_element(e, Category::Constraint, &mut auto, consumer)).collect();
+                    let elements = c
+                        .elements
+                        .iter()
+                        .filter_map(|e| self.scene_element(e, Category::Constraint, &mut auto, consumer))
+                        .collect();
                     ConstraintGroup { name: c.name.clone(), for_step, elements, span: c.span.clone() }
                 })
                 .collect();
-            let outputs = o.outputs.iter().filter_map(|e| self.scene_element(e, Category::Output, &mut auto, consumer)).collect();
+            let outputs =
+                o.outputs.iter().filter_map(|e| self.scene_element(e, Category::Output, &mut auto, consumer)).collect();
             out.push(SceneObject { id: o.id.clone(), mesh, sets, regions, constraints, outputs, span: o.span.clone() });
         }
         Scene { objects: out }
@@ -1027,8 +1153,15 @@ impl<'a> Linker<'a> {
 
     fn bind_scene_value(&mut self, slot: &Slot<'_>, a: &XmlAttr, consumer: usize) -> Option<Binding> {
         if let Ok(RefExpr::Ref(r)) = refs::parse_value(&a.value) {
-            if self.scene_outputs.contains_key(&r.id) && !self.task_ids.contains_key(&r.id) && !self.vars.contains_key(&r.id) {
-                self.err("E025", &a.value_span_at(r.at), format!("scene output `{}` cannot feed the scene itself", r.id));
+            if self.scene_outputs.contains_key(&r.id)
+                && !self.task_ids.contains_key(&r.id)
+                && !self.vars.contains_key(&r.id)
+            {
+                self.err(
+                    "E025",
+                    &a.value_span_at(r.at),
+                    format!("scene output `{}` cannot feed the scene itself", r.id),
+                );
                 return None;
             }
         }
@@ -1042,7 +1175,8 @@ impl<'a> Linker<'a> {
             Ok(n) => {
                 let help = did_you_mean(&n, names.iter().copied())
                     .unwrap_or_else(|| format!("steps: {}", list_names(names.iter().copied())));
-                self.err("E042", &a.value_span, format!("forStep `{}` names no simulation step", a.value)).help = Some(help);
+                self.err("E042", &a.value_span, format!("forStep `{}` names no simulation step", a.value)).help =
+                    Some(help);
                 n
             }
             Err(e) => {
@@ -1053,7 +1187,13 @@ impl<'a> Linker<'a> {
         }
     }
 
-    fn scene_element(&mut self, e: &ElementDecl, cat: Category, auto: &mut usize, consumer: usize) -> Option<SceneElement<Binding>> {
+    fn scene_element(
+        &mut self,
+        e: &ElementDecl,
+        cat: Category,
+        auto: &mut usize,
+        consumer: usize,
+    ) -> Option<SceneElement<Binding>> {
         let Some(def) = self.alphabet.element(&e.tag).cloned() else {
             let names = self.alphabet.element_names(Some(cat));
             let help = did_you_mean(&e.tag, names.iter().copied())
@@ -1071,7 +1211,12 @@ impl<'a> Linker<'a> {
             self.err(
                 "E011",
                 &e.span,
-                format!("`{}` is a {} element, not allowed where {} elements go", e.tag, def.category.as_str(), cat.as_str()),
+                format!(
+                    "`{}` is a {} element, not allowed where {} elements go",
+                    e.tag,
+                    def.category.as_str(),
+                    cat.as_str()
+                ),
             )
             .help = Some(format!("{} elements: {}", cat.as_str(), list_names(names.iter().copied())));
             return None;
@@ -1084,8 +1229,15 @@ impl<'a> Linker<'a> {
                 let valid: Vec<&str> = def.parameters.iter().map(|p| p.name.as_str()).collect();
                 let near = did_you_mean(&a.name, valid.iter().copied());
                 let list = format!("parameters of `{}`: {}", def.name, list_names(valid.iter().copied()));
-                self.warn("W035", &a.span, format!("`{}` is not a parameter of `{}`; it is ignored", a.name, def.name)).help =
-                    Some(match near { Some(n) => format!("{n} {list}"), None => list });
+                self.warn(
+                    "W035",
+                    &a.span,
+                    format!("`{}` is not a parameter of `{}`; it is ignored", a.name, def.name),
+                )
+                .help = Some(match near {
+                    Some(n) => format!("{n} {list}"),
+                    None => list,
+                });
                 continue;
             };
             let Some(slot) = slot_of(&arg, &format!("`{}` of `<{}>`", arg.name, def.name)) else { continue };
@@ -1107,8 +1259,12 @@ impl<'a> Linker<'a> {
                     }
                 },
                 _ if !arg.optional => {
-                    self.err("E014", &e.span, format!("`<{}>` lacks the required parameter `{}`", def.name, arg.name)).help =
-                        Some(format!("add `{}=\"…\"` ({})", arg.name, arg.physical_raw));
+                    self.err(
+                        "E014",
+                        &e.span,
+                        format!("`<{}>` lacks the required parameter `{}`", def.name, arg.name),
+                    )
+                    .help = Some(format!("add `{}=\"…\"` ({})", arg.name, arg.physical_raw));
                 }
                 _ => {}
             }
@@ -1164,22 +1320,33 @@ impl<'a> Linker<'a> {
                     continue;
                 }
                 match a.name.as_str() {
-                    "dampingRayleighRatioMass" | "dampingRayleighRatioStiffness" => match types::convert_str(&a.value, "float", &self.base_dir) {
-                        Ok(Value::Float(x)) if x >= 0.0 => {
-                            if a.name == "dampingRayleighRatioMass" { s.damping_rayleigh_mass = x } else { s.damping_rayleigh_stiffness = x }
+                    "dampingRayleighRatioMass" | "dampingRayleighRatioStiffness" => {
+                        match types::convert_str(&a.value, "float", &self.base_dir) {
+                            Ok(Value::Float(x)) if x >= 0.0 => {
+                                if a.name == "dampingRayleighRatioMass" {
+                                    s.damping_rayleigh_mass = x
+                                } else {
+                                    s.damping_rayleigh_stiffness = x
+                                }
+                            }
+                            Ok(_) => {
+                                self.err("E031", &a.value_span, format!("`{}` = `{}` must be ≥ 0", a.name, a.value));
+                            }
+                            Err(m) => {
+                                self.err("E031", &a.value_span, format!("`{}`: {m}", a.name));
+                            }
                         }
-                        Ok(_) => {
-                            self.err("E031", &a.value_span, format!("`{}` = `{}` must be ≥ 0", a.name, a.value));
-                        }
-                        Err(m) => {
-                            self.err("E031", &a.value_span, format!("`{}`: {m}", a.name));
-                        }
-                    },
+                    }
                     "numParallelProcessesOnCPU" => match a.value.trim().parse::<u32>() {
                         Ok(n) => s.num_parallel_processes = Some(n),
                         Err(_) => {
-                            self.err("E031", &a.value_span, format!("`numParallelProcessesOnCPU`: `{}` is not a valid `uint`", a.value))
-                                .help = Some("0 = prepare the solver input only, 1 = sequential, n = n MPI processes".into());
+                            self.err(
+                                "E031",
+                                &a.value_span,
+                                format!("`numParallelProcessesOnCPU`: `{}` is not a valid `uint`", a.value),
+                            )
+                            .help =
+                                Some("0 = prepare the solver input only, 1 = sequential, n = n MPI processes".into());
                         }
                     },
                     n if n.starts_with("hf3_") => {
@@ -1196,8 +1363,12 @@ impl<'a> Linker<'a> {
                             "mass",
                             "numParallelProcessesOnCPU",
                         ];
-                        let h = did_you_mean(&a.name, known.iter().copied())
-                            .unwrap_or_else(|| format!("known attributes: {} (and exporter extensions `hf3_*`)", list_names(known.iter().copied())));
+                        let h = did_you_mean(&a.name, known.iter().copied()).unwrap_or_else(|| {
+                            format!(
+                                "known attributes: {} (and exporter extensions `hf3_*`)",
+                                list_names(known.iter().copied())
+                            )
+                        });
                         self.warn("W003", &a.span, format!("unknown solver attribute `{}`", a.name)).help = Some(h);
                         s.extra.insert(a.name.clone(), a.value.clone());
                     }
@@ -1214,7 +1385,14 @@ impl<'a> Linker<'a> {
                 let h = format!("first declared at {}:{}", prev.line, prev.column);
                 self.err("E005", &name.value_span, format!("duplicate step name `{}`", name.value)).help = Some(h);
             }
-            let mut step = Step { name: name.value.clone(), dt: 0.0, iterations: 0, gravity: [0.0; 3], output_every: 1, span: st.span.clone() };
+            let mut step = Step {
+                name: name.value.clone(),
+                dt: 0.0,
+                iterations: 0,
+                gravity: [0.0; 3],
+                output_every: 1,
+                span: st.span.clone(),
+            };
             match st.attr("dt") {
                 None => {
                     self.err("E004", &st.span, "`<step>` lacks the required attribute `dt`");
@@ -1237,7 +1415,11 @@ impl<'a> Linker<'a> {
                     Some(a) => match a.value.trim().parse::<u32>() {
                         Ok(n) if n >= 1 => Some(n),
                         _ => {
-                            this.err("E031", &a.value_span, format!("`{attr}`: `{}` is not a positive integer", a.value));
+                            this.err(
+                                "E031",
+                                &a.value_span,
+                                format!("`{attr}`: `{}` is not a positive integer", a.value),
+                            );
                             None
                         }
                     },
@@ -1271,8 +1453,12 @@ impl<'a> Linker<'a> {
         for r in registered_operators() {
             if self.alphabet.operator(r.name).is_none() {
                 self.diags.push(
-                    Diagnostic::warning("W061", None, format!("operator `{}` is implemented in this build but missing from the alphabet", r.name))
-                        .with_help("add an alphabet file for it (alphabet/NAME.xml) so workflows can use it"),
+                    Diagnostic::warning(
+                        "W061",
+                        None,
+                        format!("operator `{}` is implemented in this build but missing from the alphabet", r.name),
+                    )
+                    .with_help("add an alphabet file for it (alphabet/NAME.xml) so workflows can use it"),
                 );
             }
         }
@@ -1290,7 +1476,8 @@ impl<'a> Linker<'a> {
             }
         }
         // Kahn's algorithm with a min-heap on file order: deterministic, file order breaks ties.
-        let mut indeg: Vec<usize> = (0..n).map(|i| g.neighbors_directed(idx[i], petgraph::Direction::Incoming).count()).collect();
+        let mut indeg: Vec<usize> =
+            (0..n).map(|i| g.neighbors_directed(idx[i], petgraph::Direction::Incoming).count()).collect();
         let mut heap: BinaryHeap<Reverse<(u64, usize)>> =
             (0..n).filter(|&i| indeg[i] == 0).map(|i| Reverse((self.nodes[i].order, i))).collect();
         let mut order = Vec::with_capacity(n);
@@ -1333,8 +1520,8 @@ impl<'a> Linker<'a> {
             }
             let text: Vec<&str> = path.iter().map(|&p| self.nodes[p].id.as_str()).collect();
             let span = self.nodes[start].span.clone();
-            self.err("E040", &span, format!("cycle in the workflow: {}", text.join(" -> ")))
-                .help = Some("a task cannot depend on its own results; break one of these references".into());
+            self.err("E040", &span, format!("cycle in the workflow: {}", text.join(" -> "))).help =
+                Some("a task cannot depend on its own results; break one of these references".into());
         }
         None
     }
@@ -1345,10 +1532,15 @@ impl<'a> Linker<'a> {
         let mut nodes: Vec<&Node> = self.nodes.iter().collect();
         nodes.sort_by_key(|n| n.order);
         for node in nodes {
-            for o in &node.outputs {
-                let Some(p) = &o.path else { continue };
+            let files = node
+                .outputs
+                .iter()
+                .filter_map(|o| {
+                    Some((o.path.as_ref()?, node.out_spans.get(&o.name).cloned().unwrap_or(node.span.clone())))
+                })
+                .chain(node.side_files.iter().map(|(p, s)| (p, s.clone())));
+            for (p, span) in files {
                 let norm: PathBuf = p.components().filter(|c| !matches!(c, Component::CurDir)).collect();
-                let span = node.out_spans.get(&o.name).cloned().unwrap_or(node.span.clone());
                 match seen.get(&norm) {
                     Some((other, ospan)) if *other != node.id => errs.push(
                         Diagnostic::error(
@@ -1356,7 +1548,12 @@ impl<'a> Linker<'a> {
                             Some(span),
                             format!("tasks `{other}` and `{}` both write `{}`", node.id, norm.display()),
                         )
-                        .with_help(format!("`{other}` declared at {}:{}:{}; give one of them another file name", ospan.file.display(), ospan.line, ospan.column)),
+                        .with_help(format!(
+                            "`{other}` declared at {}:{}:{}; give one of them another file name",
+                            ospan.file.display(),
+                            ospan.line,
+                            ospan.column
+                        )),
                     ),
                     Some(_) => errs.push(Diagnostic::error(
                         "E050",
@@ -1382,7 +1579,9 @@ fn file_mentions(file: &MsmlFile, name: &str) -> bool {
         || file.scene.iter().flatten().any(|o| {
             o.mesh.as_ref().is_some_and(|m| hit(&m.mesh))
                 || o.sets.iter().any(|g| hit(&g.indices))
-                || o.regions.iter().any(|r| r.indices.as_ref().is_some_and(hit) || r.elements.iter().any(|e| e.attrs.iter().any(hit)))
+                || o.regions
+                    .iter()
+                    .any(|r| r.indices.as_ref().is_some_and(hit) || r.elements.iter().any(|e| e.attrs.iter().any(hit)))
                 || o.constraints.iter().any(|c| c.elements.iter().any(|e| e.attrs.iter().any(hit)))
         })
 }
@@ -1422,7 +1621,9 @@ pub fn render_value_text(v: &Value) -> String {
         Value::ListF(l) => l.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" "),
         Value::ListI(l) => l.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" "),
         Value::File(p) => p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
-        Value::Series(s) => s.first().and_then(|p| p.file_stem()).map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        Value::Series(s) => {
+            s.first().and_then(|p| p.file_stem()).map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+        }
     }
 }
 
@@ -1437,7 +1638,12 @@ fn file_stem_of(v: &Value) -> Option<String> {
 fn value_widens(from: &str, to: &str) -> bool {
     matches!(
         (from, to),
-        ("int", "float") | ("uint", "float") | ("uint", "int") | ("ListI", "ListF") | ("ListUI", "ListF") | ("ListUI", "ListI")
+        ("int", "float")
+            | ("uint", "float")
+            | ("uint", "int")
+            | ("ListI", "ListF")
+            | ("ListUI", "ListF")
+            | ("ListUI", "ListI")
     ) || (types::is_file_type(from) && to == "str")
 }
 
@@ -1445,7 +1651,9 @@ fn binding_deps(b: &Binding, out: &mut Vec<usize>) {
     match b {
         Binding::Const(_) => {}
         Binding::Ref { task, .. } => out.push(*task),
-        Binding::Interp(ps) => out.extend(ps.iter().filter_map(|p| if let Piece::Ref { task, .. } = p { Some(*task) } else { None })),
+        Binding::Interp(ps) => {
+            out.extend(ps.iter().filter_map(|p| if let Piece::Ref { task, .. } = p { Some(*task) } else { None }))
+        }
     }
 }
 
@@ -1509,7 +1717,9 @@ fn collect_scene_bindings(scene: &Scene<Binding>, out: &mut BTreeMap<String, Bin
 }
 
 fn map_elements(v: Vec<SceneElement<Binding>>, f: &dyn Fn(&Binding) -> Binding) -> Vec<SceneElement<Binding>> {
-    v.into_iter().map(|e| SceneElement { params: e.params.iter().map(|(k, b)| (k.clone(), f(b))).collect(), ..e }).collect()
+    v.into_iter()
+        .map(|e| SceneElement { params: e.params.iter().map(|(k, b)| (k.clone(), f(b))).collect(), ..e })
+        .collect()
 }
 
 fn map_scene(s: Scene<Binding>, f: &dyn Fn(&Binding) -> Binding) -> Scene<Binding> {
@@ -1523,7 +1733,11 @@ fn map_scene(s: Scene<Binding>, f: &dyn Fn(&Binding) -> Binding) -> Scene<Bindin
                 regions: o
                     .regions
                     .into_iter()
-                    .map(|r| MaterialRegion { indices: r.indices.as_ref().map(f), elements: map_elements(r.elements, f), ..r })
+                    .map(|r| MaterialRegion {
+                        indices: r.indices.as_ref().map(f),
+                        elements: map_elements(r.elements, f),
+                        ..r
+                    })
                     .collect(),
                 constraints: o
                     .constraints
@@ -1540,4 +1754,74 @@ fn map_scene(s: Scene<Binding>, f: &dyn Fn(&Binding) -> Binding) -> Scene<Bindin
 /// Check with `base` as the directory of an in-memory file (tests and tools).
 pub fn check_path(path: &Path, embedded: &[(String, String)]) -> CheckOutcome {
     check(&CheckOptions { file: path.to_path_buf(), embedded_alphabet: embedded.to_vec(), ..Default::default() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const OPS: &[(&str, &str)] = &[
+        (
+            "Two.xml",
+            r#"<msml:operator name="Two"><input><arg name="in" physical="vtk"/></input>
+<output><arg name="mesh" physical="vtk"/><arg name="surface" physical="vtp"/><arg name="values" physical="vector.float"/></output>
+<parameters><arg name="surfaceFilename" physical="str" target="true" optional="true"/>
+<arg name="meshFilename" physical="str" target="true" optional="true"/>
+<arg name="label" physical="str" optional="true"/></parameters></msml:operator>"#,
+        ),
+        (
+            "Side.xml",
+            r#"<msml:operator name="Side"><output><arg name="points" physical="vector.float"/></output>
+<parameters><arg name="outputFilename" physical="str" target="true" optional="true" default="bc.xml"/></parameters></msml:operator>"#,
+        ),
+    ];
+
+    fn run(body: &str) -> CheckOutcome {
+        let d = tempfile::tempdir().unwrap();
+        let f = d.path().join("t.msml.xml");
+        std::fs::write(&f, format!("<msml:msml>\n<variables><var name=\"seed\" value=\"s.vtk\" physical=\"vtk\"/></variables>\n<workflow>\n{body}</workflow>\n</msml:msml>")).unwrap();
+        check(&CheckOptions {
+            file: f,
+            embedded_alphabet: OPS.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect(),
+            is_implemented: Some(Box::new(|_| true)),
+            ..Default::default()
+        })
+    }
+
+    #[test]
+    fn targets_pair_by_name_similarity_and_interpolate() {
+        let out = run(r#"<Two id="a" in="${seed}" meshFilename="m.vtu" surfaceFilename="s.vtp"/>
+<Two id="b" in="${a}" meshFilename="${a.surface}_next.vtk" label="${a.values}_x"/>
+"#);
+        assert!(out.diagnostics.iter().all(|d| !d.is_error()), "{:#?}", out.diagnostics);
+        let plan = out.plan.unwrap();
+        let a = &plan.tasks[0];
+        assert_eq!(a.file_outputs["mesh"], PathBuf::from("m.vtu"));
+        assert_eq!(a.file_outputs["surface"], PathBuf::from("s.vtp"));
+        let b = &plan.tasks[1];
+        // A file output interpolates as its stem; a value output stays a runtime piece.
+        assert_eq!(b.file_outputs["mesh"], PathBuf::from("s_next.vtk"));
+        assert_eq!(b.file_outputs["surface"], PathBuf::from("b_surface.vtp"));
+        assert_eq!(
+            b.params["label"],
+            Binding::Interp(vec![Piece::Ref { task: 0, port: "values".into() }, Piece::Text("_x".into())])
+        );
+        assert_eq!(b.deps, vec![0]);
+    }
+
+    #[test]
+    fn side_files_take_part_in_the_path_checks() {
+        let out = run("<Side id=\"p\"/>\n<Side id=\"q\"/>\n<Side id=\"r\" outputFilename=\"../x.xml\"/>\n");
+        let codes: Vec<(&str, u32)> = out.diagnostics.iter().map(|d| (d.code, d.span.as_ref().unwrap().line)).collect();
+        assert_eq!(codes, vec![("E050", 5), ("E051", 6)]);
+    }
+
+    #[test]
+    fn generated_names_follow_the_physical_type() {
+        let out = run("<Two id=\"g\" in=\"${seed}\"/>\n");
+        let plan = out.plan.unwrap();
+        assert_eq!(plan.tasks[0].file_outputs["mesh"], PathBuf::from("g_mesh.vtk"));
+        assert_eq!(plan.tasks[0].file_outputs["surface"], PathBuf::from("g_surface.vtp"));
+        assert_eq!(plan.tasks[0].params["meshFilename"], Binding::Const(Value::Str("g_mesh.vtk".into())));
+    }
 }

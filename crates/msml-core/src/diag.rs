@@ -175,17 +175,17 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
     prev[b.len()]
 }
 
-/// The candidates nearest to `name` (case-insensitive edit distance, at most a third of the length + 2), best
+/// The candidates nearest to `name` (case-insensitive edit distance, at most a third of the length + 1; containment of 4+ characters counts as 2), best
 /// first, at most three.
 pub fn nearest<'a, I: IntoIterator<Item = &'a str>>(name: &str, candidates: I) -> Vec<&'a str> {
     let lname = name.to_lowercase();
-    let limit = name.chars().count() / 3 + 2;
+    let limit = name.chars().count() / 3 + 1;
     let mut scored: Vec<(usize, &str)> = candidates
         .into_iter()
         .map(|c| {
             let lc = c.to_lowercase();
             let mut d = edit_distance(&lname, &lc);
-            if lc.contains(&lname) || lname.contains(&lc) {
+            if lc.len().min(lname.len()) >= 4 && (lc.contains(&lname) || lname.contains(&lc)) {
                 d = d.min(2);
             }
             (d, c)
@@ -210,7 +210,11 @@ pub fn did_you_mean<'a, I: IntoIterator<Item = &'a str>>(name: &str, candidates:
 /// `a`, `b`, `c` for a help line listing valid names.
 pub fn list_names<'a, I: IntoIterator<Item = &'a str>>(names: I) -> String {
     let v: Vec<String> = names.into_iter().map(|s| format!("`{s}`")).collect();
-    if v.is_empty() { "(none)".to_string() } else { v.join(", ") }
+    if v.is_empty() {
+        "(none)".to_string()
+    } else {
+        v.join(", ")
+    }
 }
 
 #[cfg(test)]

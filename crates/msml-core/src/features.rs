@@ -139,7 +139,13 @@ pub fn needed_features(file: &MsmlFile, env: &Environment) -> Vec<NeededFeature>
         if let Some(c) = o.contacts.first() {
             add(Feature::Structural("contact_surfaces"), Some(c.span.clone()));
         }
-        for e in o.regions.iter().flat_map(|r| &r.elements).chain(o.constraints.iter().flat_map(|c| &c.elements)).chain(&o.outputs) {
+        for e in o
+            .regions
+            .iter()
+            .flat_map(|r| &r.elements)
+            .chain(o.constraints.iter().flat_map(|c| &c.elements))
+            .chain(&o.outputs)
+        {
             add(Feature::ElementTag(e.tag.clone()), Some(e.span.clone()));
         }
     }
@@ -154,7 +160,8 @@ pub fn needed_features(file: &MsmlFile, env: &Environment) -> Vec<NeededFeature>
         (EnumKind::ProcessingUnit, &s.processing_unit),
         (EnumKind::TimeIntegration, &s.time_integration),
     ] {
-        let span = solver.map(|el| el.attr(kind.attribute()).map(|a| a.span.clone()).unwrap_or_else(|| el.span.clone()));
+        let span =
+            solver.map(|el| el.attr(kind.attribute()).map(|a| a.span.clone()).unwrap_or_else(|| el.span.clone()));
         add(Feature::Enum(kind, normalise(kind, value)), span);
     }
     out
@@ -199,7 +206,11 @@ mod tests {
 
     #[test]
     fn declared_spelling_does_not_matter() {
-        let set = FeatureSet { linear_solvers: &["iterativeCG"], time_integrations: &["dynamicImplicitNewmark"], ..Default::default() };
+        let set = FeatureSet {
+            linear_solvers: &["iterativeCG"],
+            time_integrations: &["dynamicImplicitNewmark"],
+            ..Default::default()
+        };
         assert!(supports(&set, &Feature::Enum(EnumKind::LinearSolver, normalise(EnumKind::LinearSolver, "CG"))));
         assert!(supports(&set, &Feature::Enum(EnumKind::TimeIntegration, "Newmark".into())));
         assert!(!supports(&set, &Feature::Enum(EnumKind::LinearSolver, "GMRES".into())));

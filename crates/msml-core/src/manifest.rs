@@ -10,7 +10,7 @@
 //!                "status": "ran" | "cached" | "failed" | "skipped", "start": 0.01, "end": 0.2, "seconds": 0.19,
 //!                "cache_key": "…", "inputs": { "port": {"blake3": "…", "path": "…"} },
 //!                "params": { "name": value }, "outputs": { "port": "relative/path" | value },
-//!                "error": null | "message" } ] }
+//!                "error": null | "message", "streamed": false } ] }
 //! ```
 //! Input digests are content digests for files and digests of the canonical value otherwise; output files are
 //! given relative to the output folder when inside it. The file is written atomically.
@@ -97,6 +97,9 @@ pub struct TaskEntry {
     pub outputs: BTreeMap<String, serde_json::Value>,
     /// Why it failed or was skipped.
     pub error: Option<String>,
+    /// Started while an upstream task was still streaming into one of its inputs.
+    #[serde(default)]
+    pub streamed: bool,
 }
 
 /// The whole manifest.
@@ -196,6 +199,7 @@ mod tests {
                 params: BTreeMap::new(),
                 outputs: [("o".to_string(), display_value(&Value::File(out.join("x/y.txt")), out))].into(),
                 error: None,
+                streamed: false,
             }],
         };
         let p = out.join("manifest.json");

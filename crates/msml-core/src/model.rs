@@ -264,8 +264,12 @@ fn parse_variables(el: &XmlElement, diags: &mut Vec<Diagnostic>) -> Vec<VarDecl>
         if let Some(r) = v.attr("role") {
             if !["input", "output", "param", "fix"].contains(&r.value.as_str()) {
                 diags.push(
-                    Diagnostic::error("E031", Some(r.value_span.clone()), format!("unknown variable role `{}`", r.value))
-                        .with_help("valid roles: `input`, `output`, `param`, `fix`"),
+                    Diagnostic::error(
+                        "E031",
+                        Some(r.value_span.clone()),
+                        format!("unknown variable role `{}`", r.value),
+                    )
+                    .with_help("valid roles: `input`, `output`, `param`, `fix`"),
                 );
             }
         }
@@ -347,7 +351,11 @@ fn parse_scene(el: &XmlElement, diags: &mut Vec<Diagnostic>) -> Vec<ObjectDecl> 
                             continue;
                         }
                         if i > 0 || obj.mesh.is_some() {
-                            diags.push(Diagnostic::error("E002", Some(m.span.clone()), "an object has exactly one mesh"));
+                            diags.push(Diagnostic::error(
+                                "E002",
+                                Some(m.span.clone()),
+                                "an object has exactly one mesh",
+                            ));
                             continue;
                         }
                         check_attrs(m, &["id", "mesh", "meshId"], diags);
@@ -491,7 +499,11 @@ fn parse_environment(el: &XmlElement, diags: &mut Vec<Diagnostic>) -> EnvDecl {
                         diags.push(unexpected(s, "`<simulation>`", &["step"]));
                         continue;
                     }
-                    check_attrs(s, &["name", "dt", "iterations", "gravity", "visualizeSimResultsEvery1inXtimesteps"], diags);
+                    check_attrs(
+                        s,
+                        &["name", "dt", "iterations", "gravity", "visualizeSimResultsEvery1inXtimesteps"],
+                        diags,
+                    );
                     no_children(s, diags);
                     env.steps.push(s.clone());
                 }

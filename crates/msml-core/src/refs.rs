@@ -111,10 +111,7 @@ pub fn parse_value(value: &str) -> Result<RefExpr, RefError> {
             if !text.is_empty() {
                 parts.push(Part::Text(std::mem::take(&mut text)));
             } else if matches!(parts.last(), Some(Part::Ref(_))) {
-                return Err(RefError {
-                    message: "two references without text between them".into(),
-                    at: start,
-                });
+                return Err(RefError { message: "two references without text between them".into(), at: start });
             }
             parts.push(Part::Ref(RefName { id, port, at: start }));
             i = j + 1;
@@ -131,13 +128,17 @@ pub fn parse_value(value: &str) -> Result<RefExpr, RefError> {
     // A single reference padded only with whitespace is a typo, not an interpolation.
     let refs = parts.iter().filter(|p| matches!(p, Part::Ref(_))).count();
     if refs == 1 {
-        let texts: Vec<&String> = parts.iter().filter_map(|p| if let Part::Text(t) = p { Some(t) } else { None }).collect();
+        let texts: Vec<&String> =
+            parts.iter().filter_map(|p| if let Part::Text(t) = p { Some(t) } else { None }).collect();
         if !texts.is_empty() && texts.iter().all(|t| t.trim().is_empty()) {
             let at = match &parts[0] {
                 Part::Text(_) => 0,
                 _ => chars.len() - chars.iter().rev().take_while(|c| c.is_whitespace()).count(),
             };
-            return Err(RefError { message: "whitespace around a reference (it would be silently dropped)".into(), at });
+            return Err(RefError {
+                message: "whitespace around a reference (it would be silently dropped)".into(),
+                at,
+            });
         }
     }
     if parts.len() == 1 {

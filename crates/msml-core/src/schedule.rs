@@ -208,6 +208,7 @@ impl<'p> Shared<'p> {
             params: BTreeMap::new(),
             outputs: BTreeMap::new(),
             error: None,
+            streamed: false,
         }
     }
 
@@ -295,6 +296,7 @@ impl<'p> Shared<'p> {
         e.params = outcome.params.clone();
         e.outputs = outcome.outputs.iter().map(|(k, v)| (k.clone(), display_value(v, &self.out_dir))).collect();
         e.error = outcome.error.clone();
+        e.streamed = streaming;
 
         self.observer.task_done(i, outcome.status);
         let mut st = self.state.lock().unwrap();
@@ -377,12 +379,59 @@ fn remove_stale_staged(dir: &Path, cache_dir: &Path) {
     }
 }
 
+/// `OUT/.msml-lock`: one run per output folder at a time (two runs would delete each other's staged files and
+/// race on the same targets). Holds the owner's process id; a lock whose process is gone is taken over.
+struct RunLock(PathBuf);
+
+impl RunLock {
+    fn acquire(out_dir: &Path) -> Result<RunLock, ExecError> {
+        use std::io::Write;
+        let path = out_dir.join(".msml-lock");
+        let folder = |e: std::io::Error| ExecError::Folder { path: path.clone(), message: e.to_string() };
+        for _ in 0..3 {
+            match std::fs::OpenOptions::new().write(true).create_new(true).open(&path) {
+                Ok(mut f) => {
+                    write!(f, "{}", std::process::id()).map_err(folder)?;
+                    return Ok(RunLock(path));
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let pid = std::fs::read_to_string(&path).ok().and_then(|s| s.trim().parse::<u32>().ok());
+                    // Without /proc a liveness test is impossible; then only our own process counts as alive.
+                    let alive = |p: u32| p == std::process::id() || Path::new(&format!("/proc/{p}")).exists();
+                    match pid {
+                        Some(p) if alive(p) => return Err(ExecError::Busy { path: out_dir.to_path_buf(), pid: p }),
+                        // A lock being written right now has no pid yet: give its owner a moment.
+                        None if std::fs::metadata(&path)
+                            .and_then(|m| m.modified())
+                            .is_ok_and(|t| t.elapsed().unwrap_or_default() < Duration::from_secs(2)) =>
+                        {
+                            std::thread::sleep(Duration::from_millis(100));
+                        }
+                        _ => {
+                            let _ = std::fs::remove_file(&path);
+                        }
+                    }
+                }
+                Err(e) => return Err(folder(e)),
+            }
+        }
+        Err(ExecError::Busy { path: out_dir.to_path_buf(), pid: 0 })
+    }
+}
+
+impl Drop for RunLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
 /// Run `plan` into `opts.out_dir`: cached tasks are restored, the rest run in parallel; writes
 /// `out_dir/manifest.json` (also after failures and cancellation) and returns the report.
 pub fn run_plan(plan: &Plan, opts: &RunOptions, observer: &dyn RunObserver) -> Result<RunReport, ExecError> {
     std::fs::create_dir_all(&opts.out_dir)
         .map_err(|e| ExecError::Folder { path: opts.out_dir.clone(), message: e.to_string() })?;
     let out_dir = absolute(&opts.out_dir);
+    let _lock = RunLock::acquire(&out_dir)?;
     let cache_dir = opts.cache_dir.as_ref().map(|c| absolute(c)).unwrap_or_else(|| out_dir.join(".msml-cache"));
     std::fs::create_dir_all(&cache_dir)
         .map_err(|e| ExecError::Folder { path: cache_dir.clone(), message: e.to_string() })?;

@@ -3,7 +3,8 @@
 //!
 //! Protocol (also in `docs/authoring-operators.md`, "Streaming"):
 //! 1. The producer calls [`TaskContext::announce_stream`](crate::TaskContext::announce_stream) with the final
-//!    path of a series *index*: a ParaView `.pvd` collection file or a folder of step files.
+//!    path of a series *index*: a ParaView `.pvd` collection file or a folder of step files — only once every
+//!    other file a consumer needs (metadata sidecars, the mesh) is in place, since consumers may start at once.
 //! 2. It writes every step file atomically (temporary sibling + rename) and only then lists it: a `.pvd` is
 //!    rewritten atomically after each step; in a folder the renamed file itself is the listing (names starting
 //!    with `.` are temporaries and ignored; steps sort in natural order, `s2` before `s10`).

@@ -110,10 +110,7 @@ impl TypeTable {
             for a in d.aliases.iter().chain(std::iter::once(&d.name)) {
                 if let Some(&j) = by_alias.get(a) {
                     if j != i {
-                        return Err(format!(
-                            "type alias `{a}` names both `{}` and `{}`",
-                            defs[j].name, d.name
-                        ));
+                        return Err(format!("type alias `{a}` names both `{}` and `{}`", defs[j].name, d.name));
                     }
                 }
                 by_alias.insert(*a, i);
@@ -161,13 +158,17 @@ impl TypeTable {
 /// The physical type table (built once; the built-in table is checked by a unit test).
 pub fn physical() -> &'static TypeTable {
     static T: OnceLock<TypeTable> = OnceLock::new();
-    T.get_or_init(|| TypeTable::build(PHYSICAL_TYPES).unwrap_or_else(|_| TypeTable { by_alias: BTreeMap::new(), defs: Vec::new() }))
+    T.get_or_init(|| {
+        TypeTable::build(PHYSICAL_TYPES).unwrap_or_else(|_| TypeTable { by_alias: BTreeMap::new(), defs: Vec::new() })
+    })
 }
 
 /// The logical type table.
 pub fn logical() -> &'static TypeTable {
     static T: OnceLock<TypeTable> = OnceLock::new();
-    T.get_or_init(|| TypeTable::build(LOGICAL_TYPES).unwrap_or_else(|_| TypeTable { by_alias: BTreeMap::new(), defs: Vec::new() }))
+    T.get_or_init(|| {
+        TypeTable::build(LOGICAL_TYPES).unwrap_or_else(|_| TypeTable { by_alias: BTreeMap::new(), defs: Vec::new() })
+    })
 }
 
 /// Canonical physical type name of a spelling.
@@ -188,7 +189,10 @@ pub fn extension(canon: &str) -> &'static str {
 /// The most specific physical file type a file extension denotes (`x.vtu` → `VTU`).
 pub fn type_of_extension(path: &str) -> Option<&'static str> {
     let ext = Path::new(path).extension()?.to_str()?.to_ascii_lowercase();
-    PHYSICAL_TYPES.iter().find(|d| d.ext == Some(ext.as_str()) && d.name != "InFile" && d.name != "ContainerFile").map(|d| d.name)
+    PHYSICAL_TYPES
+        .iter()
+        .find(|d| d.ext == Some(ext.as_str()) && d.name != "InFile" && d.name != "ContainerFile")
+        .map(|d| d.name)
 }
 
 /// Physical compatibility: `a ≤ b` (canonical names; the numeric widenings `int ≤ float`, `uint ≤ int`, `ListI ≤
@@ -359,7 +363,11 @@ pub fn registered_converters() -> Vec<ConverterRegistration> {
 
 /// The shortest chain of converters (at most three) turning physical type `from` into something `≤ to`, or `None`.
 /// A converter from `X` applies to any source `≤ X`.
-pub fn find_conversion(from: &str, to: &str, converters: &[ConverterRegistration]) -> Option<Vec<ConverterRegistration>> {
+pub fn find_conversion(
+    from: &str,
+    to: &str,
+    converters: &[ConverterRegistration],
+) -> Option<Vec<ConverterRegistration>> {
     let mut frontier: Vec<(String, Vec<ConverterRegistration>)> = vec![(from.to_string(), Vec::new())];
     for _ in 0..3 {
         let mut next = Vec::new();
@@ -396,7 +404,8 @@ mod tests {
 
     #[test]
     fn alias_collision_is_refused() {
-        let defs = [t("ListI", None, &["ListI", "vector.int"], None), t("ListS", None, &["vector.string", "ListI"], None)];
+        let defs =
+            [t("ListI", None, &["ListI", "vector.int"], None), t("ListS", None, &["vector.string", "ListI"], None)];
         let e = TypeTable::build(&defs).unwrap_err();
         assert!(e.contains("`ListI`") && e.contains("ListS"), "{e}");
     }

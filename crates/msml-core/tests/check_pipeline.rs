@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use msml_core::check::{check, CheckOptions};
-use msml_core::exporter::{Exporter, ExportContext, ExporterRegistration, FeatureSet};
+use msml_core::exporter::{ExportContext, Exporter, ExporterRegistration, FeatureSet};
 use msml_core::plan::{Binding, TaskKind};
 use msml_core::{OperatorError, Value};
 

@@ -112,7 +112,10 @@ pub struct CompiledConstraints {
 
 /// Sorts constraints into dofs, merges identical duplicates and reports conflicting ones (values that
 /// differ by more than 1e-12 relative, or the same dof both fixed and ramped with different values).
-pub fn compile_constraints(constraints: &[NodeConstraint], n_nodes: usize) -> Result<CompiledConstraints, FemError> {
+pub fn compile_constraints(
+    constraints: &[NodeConstraint],
+    n_nodes: usize,
+) -> Result<CompiledConstraints, FemError> {
     let mut list: Vec<(usize, f64, bool, usize)> = Vec::new();
     for (i, c) in constraints.iter().enumerate() {
         if c.node >= n_nodes {
@@ -195,7 +198,9 @@ impl Grid {
         let mut h = h_hint.max(ext * 1e-6).max(1e-300);
         // Bound the cell count.
         loop {
-            let d: Vec<f64> = (0..3).map(|k| ((hi[k] - lo[k]) / h).floor() + 1.0).collect();
+            let d: Vec<f64> = (0..3)
+                .map(|k| ((hi[k] - lo[k]) / h).floor() + 1.0)
+                .collect();
             if d[0] * d[1] * d[2] <= 8.0 * boxes.len() as f64 + 64.0 {
                 break;
             }

@@ -29,17 +29,26 @@ pub struct ContactConfig {
     pub search_radius: f64,
     /// Active-set iterations per step (each is one linear solve).
     pub max_active_set_iterations: usize,
+    /// The active-set iteration stops when at most this fraction of the active slave nodes (plus one
+    /// node, when the fraction is positive) changed; 0 = iterate to an unchanged set.
+    pub active_set_tolerance: f64,
 }
 
 impl ContactConfig {
-    /// Defaults for the given pair: 10 active-set iterations.
-    pub fn new(materials_a: Vec<i32>, materials_b: Vec<i32>, penalty: f64, search_radius: f64) -> ContactConfig {
+    /// Defaults for the given pair: at most 10 active-set iterations, stop when ≤ 2 % (+1 node) changed.
+    pub fn new(
+        materials_a: Vec<i32>,
+        materials_b: Vec<i32>,
+        penalty: f64,
+        search_radius: f64,
+    ) -> ContactConfig {
         ContactConfig {
             materials_a,
             materials_b,
             penalty,
             search_radius,
             max_active_set_iterations: 10,
+            active_set_tolerance: 0.02,
         }
     }
 }
@@ -132,12 +141,15 @@ pub(crate) struct Detection {
     pub max_penetration: f64,
 }
 
-/// Finds penetrating node/facet pairs in the configuration `x` (current node coordinates).
+/// Finds penetrating node/facet pairs in the configuration `x` (current node coordinates). `search`
+/// (≥ the configured radius) widens the closest-point search so that nodes which penetrated deeper
+/// than the radius in an earlier solve are not lost.
 pub(crate) fn detect(
     sides: &[ContactSide; 2],
     reference: &[[f64; 3]],
     x: &[[f64; 3]],
     cfg: &ContactConfig,
+    search: f64,
 ) -> Detection {
     let mut det = Detection::default();
     let eps_g = 1e-9 * cfg.search_radius.max(1e-12);
@@ -159,7 +171,7 @@ pub(crate) fn detect(
             .map(|i| {
                 let s = slave.nodes[i];
                 let p = x[s];
-                let hit = loc.closest_within(p, cfg.search_radius)?;
+                let hit = loc.closest_within(p, search.max(cfg.search_radius))?;
                 let tri = master.tris[hit.facet];
                 if tri.contains(&s) {
                     return None;
@@ -181,7 +193,14 @@ pub(crate) fn detect(
                 if dot(ns, nb) >= 0.0 {
                     return None;
                 }
-                let g = dot([p[0] - hit.point[0], p[1] - hit.point[1], p[2] - hit.point[2]], nb);
+                let g = dot(
+                    [
+                        p[0] - hit.point[0],
+                        p[1] - hit.point[1],
+                        p[2] - hit.point[2],
+                    ],
+                    nb,
+                );
                 let within = g.abs() <= cfg.search_radius;
                 let mut dofs = [0usize; 12];
                 let mut b = [0.0; 12];
@@ -193,7 +212,9 @@ pub(crate) fn detect(
                         b[3 + 3 * m + k] = -hit.weights[m] * nb[k];
                     }
                 }
-                let g_x: f64 = (0..12).map(|j| b[j] * reference[dofs[j] / 3][dofs[j] % 3]).sum();
+                let g_x: f64 = (0..12)
+                    .map(|j| b[j] * reference[dofs[j] / 3][dofs[j] % 3])
+                    .sum();
                 let term = ContactTerm {
                     dofs,
                     b,
@@ -201,10 +222,10 @@ pub(crate) fn detect(
                     g_x,
                     slave: (pass as u8, s),
                 };
-                if !within {
+                if !(within || g < 0.0) {
                     return None;
                 }
-                Some((term, true, g))
+                Some((term, within, g))
             })
             .collect();
         for (i, f) in found.into_iter().enumerate() {

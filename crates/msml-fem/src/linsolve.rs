@@ -24,7 +24,9 @@ impl Preconditioner {
         match name.trim().to_ascii_uppercase().as_str() {
             "NOPRECOND" | "NONE" => Some(Preconditioner::None),
             "JACOBI" => Some(Preconditioner::Jacobi),
-            "SGAUSS_SEIDEL" | "SYMMETRIC_GAUSS_SEIDEL" => Some(Preconditioner::SymmetricGaussSeidel),
+            "SGAUSS_SEIDEL" | "SYMMETRIC_GAUSS_SEIDEL" => {
+                Some(Preconditioner::SymmetricGaussSeidel)
+            }
             _ => None,
         }
     }
@@ -51,7 +53,12 @@ pub enum LinearSolver {
 impl LinearSolver {
     /// From HiFlow3 names: `SolverName` (`CG`; anything else with Cholesky semantics is rejected by the
     /// caller) and `PreconditionerName`.
-    pub fn cg_from_hiflow(precond: &str, max_iterations: usize, abs_tol: f64, rel_tol: f64) -> Option<LinearSolver> {
+    pub fn cg_from_hiflow(
+        precond: &str,
+        max_iterations: usize,
+        abs_tol: f64,
+        rel_tol: f64,
+    ) -> Option<LinearSolver> {
         Some(LinearSolver::Cg {
             preconditioner: Preconditioner::from_hiflow_name(precond)?,
             max_iterations,
@@ -92,7 +99,8 @@ impl CholeskyFactor {
     /// Symbolic analysis (fill-reducing ordering) and numeric factorisation.
     pub fn factor(a: &SymCsc) -> Result<CholeskyFactor, FactorError> {
         let m = faer_ref(a);
-        let symbolic = SymbolicLlt::try_new(m.symbolic(), Side::Lower).map_err(|e| FactorError::Other(format!("{e:?}")))?;
+        let symbolic = SymbolicLlt::try_new(m.symbolic(), Side::Lower)
+            .map_err(|e| FactorError::Other(format!("{e:?}")))?;
         Self::refactor_with(symbolic, a)
     }
 
@@ -101,15 +109,23 @@ impl CholeskyFactor {
         Self::refactor_with(self.symbolic.clone(), a)
     }
 
-    fn refactor_with(symbolic: SymbolicLlt<usize>, a: &SymCsc) -> Result<CholeskyFactor, FactorError> {
+    fn refactor_with(
+        symbolic: SymbolicLlt<usize>,
+        a: &SymCsc,
+    ) -> Result<CholeskyFactor, FactorError> {
         let m = faer_ref(a);
-        let llt = Llt::try_new_with_symbolic(symbolic.clone(), m, Side::Lower).map_err(|e| match e {
-            faer::sparse::linalg::LltError::Numeric(faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot {
-                index,
-            }) => FactorError::NotPositiveDefinite(index),
-            other => FactorError::Other(format!("{other:?}")),
-        })?;
-        Ok(CholeskyFactor { symbolic, llt, n: a.n })
+        let llt =
+            Llt::try_new_with_symbolic(symbolic.clone(), m, Side::Lower).map_err(|e| match e {
+                faer::sparse::linalg::LltError::Numeric(
+                    faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index },
+                ) => FactorError::NotPositiveDefinite(index),
+                other => FactorError::Other(format!("{other:?}")),
+            })?;
+        Ok(CholeskyFactor {
+            symbolic,
+            llt,
+            n: a.n,
+        })
     }
 
     /// Solves A x = b in place.
@@ -138,7 +154,10 @@ impl PreconditionerOp {
         let diag = a.diag();
         PreconditionerOp {
             kind,
-            inv_diag: diag.iter().map(|d| if *d != 0.0 { 1.0 / d } else { 1.0 }).collect(),
+            inv_diag: diag
+                .iter()
+                .map(|d| if *d != 0.0 { 1.0 / d } else { 1.0 })
+                .collect(),
             diag,
         }
     }

@@ -217,7 +217,10 @@ impl FemMesh {
             let (_, t, opp) = faces[pos];
             let x_opp = nodes[flat[4 * t + opp]];
             let mut fv = *f;
-            let nrm = cross(sub(nodes[fv[1]], nodes[fv[0]]), sub(nodes[fv[2]], nodes[fv[0]]));
+            let nrm = cross(
+                sub(nodes[fv[1]], nodes[fv[0]]),
+                sub(nodes[fv[2]], nodes[fv[0]]),
+            );
             if dot(nrm, sub(nodes[fv[0]], x_opp)) < 0.0 {
                 fv.swap(1, 2);
             }
@@ -240,7 +243,13 @@ impl FemMesh {
 
     /// Quadratic version of a P1 mesh with edge midpoints at the straight-edge midpoints.
     pub fn elevate_p2(&self) -> FemMesh {
-        self.elevate_p2_with(|a, b| [(a[0] + b[0]) * 0.5, (a[1] + b[1]) * 0.5, (a[2] + b[2]) * 0.5])
+        self.elevate_p2_with(|a, b| {
+            [
+                (a[0] + b[0]) * 0.5,
+                (a[1] + b[1]) * 0.5,
+                (a[2] + b[2]) * 0.5,
+            ]
+        })
     }
 
     /// Quadratic version of a P1 mesh; `midpoint(x_a, x_b)` places the edge node (e.g. on a curved
@@ -262,7 +271,11 @@ impl FemMesh {
         edges.dedup();
         let nv = self.n_vertices;
         let mut nodes = self.nodes.clone();
-        nodes.extend(edges.iter().map(|e| midpoint(self.nodes[e[0]], self.nodes[e[1]])));
+        nodes.extend(
+            edges
+                .iter()
+                .map(|e| midpoint(self.nodes[e[0]], self.nodes[e[1]])),
+        );
         let edge_node = |a: usize, b: usize| -> usize {
             let key = [a.min(b), a.max(b)];
             nv + edges.binary_search(&key).expect("edge of the mesh")
@@ -353,7 +366,12 @@ impl FemMesh {
         (0..self.n_tets())
             .map(|t| {
                 let v = self.tet(t);
-                tet_volume6([self.nodes[v[0]], self.nodes[v[1]], self.nodes[v[2]], self.nodes[v[3]]]) / 6.0
+                tet_volume6([
+                    self.nodes[v[0]],
+                    self.nodes[v[1]],
+                    self.nodes[v[2]],
+                    self.nodes[v[3]],
+                ]) / 6.0
             })
             .sum()
     }

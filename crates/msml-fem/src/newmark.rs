@@ -49,8 +49,12 @@ impl NewmarkConstants {
 
     /// History vectors: (a0 u + a2 v + a3 a, a1 u + a4 v + a5 a), to be multiplied by M and C.
     pub fn history(&self, u: &[f64], v: &[f64], a: &[f64]) -> (Vec<f64>, Vec<f64>) {
-        let hm = (0..u.len()).map(|i| self.a0 * u[i] + self.a2 * v[i] + self.a3 * a[i]).collect();
-        let hc = (0..u.len()).map(|i| self.a1 * u[i] + self.a4 * v[i] + self.a5 * a[i]).collect();
+        let hm = (0..u.len())
+            .map(|i| self.a0 * u[i] + self.a2 * v[i] + self.a3 * a[i])
+            .collect();
+        let hc = (0..u.len())
+            .map(|i| self.a1 * u[i] + self.a4 * v[i] + self.a5 * a[i])
+            .collect();
         (hm, hc)
     }
 

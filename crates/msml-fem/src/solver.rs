@@ -7,8 +7,12 @@
 //! possible: the step is solved by PCG on K_eff + K_contact preconditioned with the stored factor; when
 //! PCG needs more than `refactor_after_iterations` iterations the factor is rebuilt for
 //! K_eff + K_contact (new sparsity pattern) and reused as preconditioner for the following steps.
+//! Each step iterates detection → solve until the active set changes by at most
+//! `ContactConfig::active_set_tolerance` (fraction) or `max_active_set_iterations` is reached.
 
-use crate::assembly::{assemble, body_force_load, dot_slice, facet_normal_load, AssembledSystem, Material};
+use crate::assembly::{
+    assemble, body_force_load, dot_slice, facet_normal_load, AssembledSystem, Material,
+};
 use crate::bc::{compile_constraints, CompiledConstraints, NodeConstraint, RampSchedule};
 use crate::contact::{detect, ContactConfig, ContactSide, ContactTerm};
 use crate::error::{FemError, RunError};
@@ -106,7 +110,7 @@ impl Default for RunOptions {
             output_every: 1,
             initial_displacement: None,
             initial_velocity: None,
-            refactor_after_iterations: 30,
+            refactor_after_iterations: 12,
         }
     }
 }
@@ -121,6 +125,8 @@ pub struct ContactReport {
     pub area_a: f64,
     /// Nodal area of set B in contact.
     pub area_b: f64,
+    /// Area with an active penalty term (penetrating nodes), mean of both passes [mm²].
+    pub active_area: f64,
     /// Number of active (penetrating) penalty terms.
     pub active_terms: usize,
     /// Largest penetration [mm] after the solve (linearised gap of the active terms).
@@ -200,13 +206,17 @@ struct Engine<'p> {
     factor_seconds: f64,
     linear_iterations: usize,
     tol: f64,
+    /// Largest penetration of the previous solve (widens the contact search).
+    last_penetration: f64,
 }
 
 impl<'p> Engine<'p> {
     fn factor(&mut self, a: &SymCsc, step: usize) -> Result<CholeskyFactor, FemError> {
         let t0 = Instant::now();
         let f = CholeskyFactor::factor(a).map_err(|e| match e {
-            FactorError::NotPositiveDefinite(pivot) => FemError::NotPositiveDefinite { step, pivot },
+            FactorError::NotPositiveDefinite(pivot) => {
+                FemError::NotPositiveDefinite { step, pivot }
+            }
             FactorError::Other(reason) => FemError::Factorisation { step, reason },
         });
         self.factor_seconds += t0.elapsed().as_secs_f64();
@@ -217,7 +227,11 @@ impl<'p> Engine<'p> {
     /// Which constrained dofs are active at time t.
     fn active_mask(&self, t: f64) -> Vec<bool> {
         let released = self.problem.ramp.released(t, self.tol);
-        self.constraints.ramped.iter().map(|&r| !(r && released)).collect()
+        self.constraints
+            .ramped
+            .iter()
+            .map(|&r| !(r && released))
+            .collect()
     }
 
     fn ensure_reduced(&mut self, mask: Vec<bool>, step: usize) -> Result<(), FemError> {
@@ -247,7 +261,9 @@ impl<'p> Engine<'p> {
         let _ = step;
         let (factor, precond) = match &self.options.linear_solver {
             LinearSolver::Cholesky => (None, None),
-            LinearSolver::Cg { preconditioner, .. } => (None, Some(PreconditionerOp::new(*preconditioner, &a_ff))),
+            LinearSolver::Cg { preconditioner, .. } => {
+                (None, Some(PreconditionerOp::new(*preconditioner, &a_ff)))
+            }
         };
         self.reduced = Some((
             mask,
@@ -285,8 +301,16 @@ impl<'p> Engine<'p> {
         step: usize,
     ) -> Result<(Vec<f64>, usize, ContactReport), FemError> {
         let n = self.a_full.n;
+        // A·g touches only the constrained columns (symmetric storage: column d = row d).
         let mut y = vec![0.0; n];
-        self.a_full.mul_vec(g, &mut y);
+        for &d in &self.constraints.dofs {
+            let gd = g[d];
+            if gd != 0.0 {
+                for k in self.a_full.col_ptr[d]..self.a_full.col_ptr[d + 1] {
+                    y[self.a_full.row_idx[k]] += self.a_full.val[k] * gd;
+                }
+            }
+        }
         let (_, red) = self.reduced.as_ref().expect("reduced system");
         let free = red.free.clone();
         let b: Vec<f64> = free.iter().map(|&d| rhs[d] - y[d]).collect();
@@ -313,15 +337,23 @@ impl<'p> Engine<'p> {
             let cur: Vec<[f64; 3]> = (0..reference.len())
                 .map(|i| [0, 1, 2].map(|k| reference[i][k] + u[3 * i + k]))
                 .collect();
-            let det = detect(&sides, reference, &cur, &cfg);
+            let det = detect(&sides, reference, &cur, &cfg, 2.0 * self.last_penetration);
             report.area_a = det.area_a;
             report.area_b = det.area_b;
             report.area = 0.5 * (det.area_a + det.area_b);
             report.iterations = it + 1;
             report.active_terms = det.terms.len();
             let active: Vec<(u8, usize)> = det.terms.iter().map(|t| t.slave).collect();
-            if prev_active.as_ref() == Some(&active) && it > 0 {
-                break;
+            if it > 0 {
+                if let Some(prev) = &prev_active {
+                    let changed = symmetric_difference(prev, &active);
+                    let allowed = (cfg.active_set_tolerance * active.len().max(prev.len()) as f64)
+                        .floor() as usize
+                        + usize::from(cfg.active_set_tolerance > 0.0);
+                    if changed <= allowed {
+                        break;
+                    }
+                }
             }
             last_terms = det.terms.clone();
             // Contact rhs: −k (g_x + B_c·u_c) B_f on the free dofs.
@@ -364,9 +396,21 @@ impl<'p> Engine<'p> {
                 ksum += t.k;
             }
             report.normal_force = force;
+            let (mut aa, mut ab) = (0.0, 0.0);
+            for t in &last_terms {
+                // k = ½ ε A_s ⇒ A_s = 2k/ε.
+                let area = 2.0 * t.k / cfg.penalty;
+                if t.slave.0 == 0 {
+                    aa += area;
+                } else {
+                    ab += area;
+                }
+            }
+            report.active_area = 0.5 * (aa + ab);
             report.mean_penetration = if ksum > 0.0 { force / ksum } else { 0.0 };
         }
         self.sides = Some(sides);
+        self.last_penetration = report.max_penetration;
         result?;
         Ok((assemble_full(&x), iterations, report))
     }
@@ -417,24 +461,26 @@ impl<'p> Engine<'p> {
                     },
                     rhs,
                     x,
-                    refactor_after,
+                    4 * refactor_after.max(1),
                     1e-300,
-                    1e-12,
+                    1e-9,
                 );
-                if out.converged {
-                    self.linear_iterations += out.iterations;
+                self.linear_iterations += out.iterations;
+                if out.converged && out.iterations <= refactor_after {
                     return Ok(out.iterations);
                 }
-                // Re-factor with the contact terms included.
+                // The stored factor has drifted too far from the current matrix: re-factor with the
+                // contact terms included (it serves as preconditioner for the following solves).
                 let a = with_terms(&red.a_ff, terms);
                 let has_contact = !terms.is_empty();
                 let nf = self.factor(&a, step)?;
-                x.copy_from_slice(rhs);
-                nf.solve_in_place(x);
+                if !out.converged {
+                    x.copy_from_slice(rhs);
+                    nf.solve_in_place(x);
+                }
                 let red = &mut self.reduced.as_mut().unwrap().1;
                 red.factor = Some(nf);
                 red.factor_has_contact = has_contact;
-                self.linear_iterations += out.iterations;
                 Ok(out.iterations)
             }
             LinearSolver::Cg {
@@ -467,6 +513,28 @@ impl<'p> Engine<'p> {
             }
         }
     }
+}
+
+/// Size of the symmetric difference of two sorted lists.
+fn symmetric_difference(a: &[(u8, usize)], b: &[(u8, usize)]) -> usize {
+    let (mut i, mut j, mut n) = (0, 0, 0);
+    while i < a.len() && j < b.len() {
+        match a[i].cmp(&b[j]) {
+            std::cmp::Ordering::Equal => {
+                i += 1;
+                j += 1;
+            }
+            std::cmp::Ordering::Less => {
+                n += 1;
+                i += 1;
+            }
+            std::cmp::Ordering::Greater => {
+                n += 1;
+                j += 1;
+            }
+        }
+    }
+    n + (a.len() - i) + (b.len() - j)
 }
 
 /// A + Σ k b bᵀ as a new sparse matrix.
@@ -584,7 +652,11 @@ pub fn external_load(problem: &Problem, t: f64) -> Result<Vec<f64>, FemError> {
 
 fn check_finite(u: &[f64], step: usize, time: f64) -> Result<(), FemError> {
     if let Some(i) = u.iter().position(|v| !v.is_finite()) {
-        return Err(FemError::NonFinite { step, time, node: i / 3 });
+        return Err(FemError::NonFinite {
+            step,
+            time,
+            node: i / 3,
+        });
     }
     Ok(())
 }
@@ -625,7 +697,10 @@ pub fn run<E: std::error::Error + 'static>(
     if dynamic && !(problem.material.density > 0.0) {
         return Err(FemError::InvalidConfig {
             key: "density",
-            reason: format!("dynamic analysis needs a positive density, got {}", problem.material.density),
+            reason: format!(
+                "dynamic analysis needs a positive density, got {}",
+                problem.material.density
+            ),
         }
         .into());
     }
@@ -645,20 +720,33 @@ pub fn run<E: std::error::Error + 'static>(
         }
     }
     let t_asm = Instant::now();
-    let lumped = matches!(analysis, Analysis::Dynamic { lumped_mass: true, .. });
-    let AssembledSystem { stiffness, mass, .. } = assemble(mesh, &problem.material, lumped);
+    let lumped = matches!(
+        analysis,
+        Analysis::Dynamic {
+            lumped_mass: true,
+            ..
+        }
+    );
+    let AssembledSystem {
+        stiffness, mass, ..
+    } = assemble(mesh, &problem.material, lumped);
     let loads = Loads::new(problem)?;
     let assembly_seconds = t_asm.elapsed().as_secs_f64();
     let constraints = compile_constraints(&problem.constraints, mesh.n_nodes())?;
     let merged = constraints.merged_duplicates;
     let (nm, damping) = match analysis {
-        Analysis::Dynamic { dt, damping, .. } => (Some(NewmarkConstants::average_acceleration(*dt)), *damping),
+        Analysis::Dynamic { dt, damping, .. } => {
+            (Some(NewmarkConstants::average_acceleration(*dt)), *damping)
+        }
         _ => (None, RayleighDamping::NONE),
     };
     let a_full = match nm {
         Some(c) => {
             let (df, al, be) = (damping.factor, damping.alpha, damping.beta);
-            stiffness.combine(&[(1.0 + c.a1 * df * be, &stiffness), (c.a0 + c.a1 * df * al, &mass)])
+            stiffness.combine(&[
+                (1.0 + c.a1 * df * be, &stiffness),
+                (c.a0 + c.a1 * df * al, &mass),
+            ])
         }
         None => stiffness.clone(),
     };
@@ -680,6 +768,7 @@ pub fn run<E: std::error::Error + 'static>(
         factor_seconds: 0.0,
         linear_iterations: 0,
         tol: 1e-9 * dt,
+        last_penetration: 0.0,
     };
     let mut u = options
         .initial_displacement
@@ -742,7 +831,16 @@ pub fn run<E: std::error::Error + 'static>(
                 check_finite(&un, step, t)?;
                 u = un;
                 if is_output(step) {
-                    emit(&mut on_output, step, t, &u, None, rep, its, eng.factorisations)?;
+                    emit(
+                        &mut on_output,
+                        step,
+                        t,
+                        &u,
+                        None,
+                        rep,
+                        its,
+                        eng.factorisations,
+                    )?;
                 }
                 on_progress(step, *steps);
             }
@@ -791,11 +889,19 @@ pub fn run<E: std::error::Error + 'static>(
                 }
             }
             if is_output(0) {
-                emit(&mut on_output, 0, 0.0, &u, Some(&v), ContactReport::default(), 0, eng.factorisations)?;
+                emit(
+                    &mut on_output,
+                    0,
+                    0.0,
+                    &u,
+                    Some(&v),
+                    ContactReport::default(),
+                    0,
+                    eng.factorisations,
+                )?;
             }
             on_progress(0, *steps);
             let mut tmp1 = vec![0.0; n];
-            let mut tmp2 = vec![0.0; n];
             for step in 1..=*steps {
                 let t = step as f64 * dt;
                 let mask = eng.active_mask(t);
@@ -803,19 +909,27 @@ pub fn run<E: std::error::Error + 'static>(
                 let g = eng.prescribed(t, &mask);
                 let (hm, hc) = c.history(&u, &v, &a);
                 // R = F + M(hm + df·α·hc) + df·β·K hc
-                let mut mh: Vec<f64> = hm.iter().zip(&hc).map(|(m, c)| m + df * al * c).collect();
-                mass.mul_vec(&mh, &mut tmp1);
-                for (x, y) in hc.iter().zip(mh.iter_mut()) {
-                    *y = df * be * x;
-                }
-                stiffness.mul_vec(&mh, &mut tmp2);
+                let mh: Vec<f64> = hm.iter().zip(&hc).map(|(m, c)| m + df * al * c).collect();
+                let kh: Vec<f64> = hc.iter().map(|x| df * be * x).collect();
+                mass.mul_vec_pair(&mh, &stiffness, &kh, &mut tmp1);
                 let f = loads.at(problem, t);
-                let rhs: Vec<f64> = (0..n).map(|i| f[i] + tmp1[i] + tmp2[i]).collect();
+                let rhs: Vec<f64> = (0..n).map(|i| f[i] + tmp1[i]).collect();
+                // Warm start from the previous displacement (a Newmark predictor u + Δt v + Δt²/2 a was
+                // tried and needs more PCG iterations in these heavily damped runs).
                 let (un, its, rep) = eng.solve(&rhs, &g, &u, step)?;
                 check_finite(&un, step, t)?;
                 c.finish_step(&mut u, &mut v, &mut a, &un);
                 if is_output(step) {
-                    emit(&mut on_output, step, t, &u, Some(&v), rep, its, eng.factorisations)?;
+                    emit(
+                        &mut on_output,
+                        step,
+                        t,
+                        &u,
+                        Some(&v),
+                        rep,
+                        its,
+                        eng.factorisations,
+                    )?;
                 }
                 on_progress(step, *steps);
             }
@@ -836,8 +950,18 @@ pub fn run<E: std::error::Error + 'static>(
 }
 
 /// Convenience: a static solve at `time`, returning the displacement per node.
-pub fn solve_static(problem: &Problem, time: f64, options: &RunOptions) -> Result<Vec<[f64; 3]>, FemError> {
-    let r = run::<std::convert::Infallible>(problem, &Analysis::Static { time }, options, |_| Ok(()), |_, _| {});
+pub fn solve_static(
+    problem: &Problem,
+    time: f64,
+    options: &RunOptions,
+) -> Result<Vec<[f64; 3]>, FemError> {
+    let r = run::<std::convert::Infallible>(
+        problem,
+        &Analysis::Static { time },
+        options,
+        |_| Ok(()),
+        |_, _| {},
+    );
     match r {
         Ok(s) => Ok(s.displacement),
         Err(RunError::Fem(e)) => Err(e),

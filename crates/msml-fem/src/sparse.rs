@@ -133,6 +133,24 @@ impl SymCsc {
         }
     }
 
+    /// `y = A x + B z` for a matrix `B` with the same pattern (one pass over the pattern).
+    pub fn mul_vec_pair(&self, x: &[f64], b: &SymCsc, z: &[f64], y: &mut [f64]) {
+        debug_assert_eq!(self.row_idx.len(), b.row_idx.len());
+        let f = |(i, yi): (usize, &mut f64)| {
+            let mut s = 0.0;
+            for k in self.col_ptr[i]..self.col_ptr[i + 1] {
+                let r = self.row_idx[k];
+                s += self.val[k] * x[r] + b.val[k] * z[r];
+            }
+            *yi = s;
+        };
+        if self.n > 20_000 {
+            y.par_iter_mut().enumerate().with_min_len(4096).for_each(f);
+        } else {
+            y.iter_mut().enumerate().for_each(f);
+        }
+    }
+
     /// Entry (i, j) or 0.
     pub fn get(&self, i: usize, j: usize) -> f64 {
         let rows = &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]];

@@ -5,24 +5,30 @@ mod common;
 use msml_fem::*;
 
 /// Lower block [0,1]²×[0,1] (n_low cells) and upper block [0,1]²×[1+gap, 2+gap] (n_up cells).
-fn two_blocks(n_low: usize, n_up: usize, gap: f64) -> (Vec<[f64; 3]>, Vec<[usize; 4]>, Vec<([usize; 3], i32)>) {
+fn two_blocks(
+    n_low: usize,
+    n_up: usize,
+    gap: f64,
+) -> (Vec<[f64; 3]>, Vec<[usize; 4]>, Vec<([usize; 3], i32)>) {
     let lo = generate::box_mesh([n_low; 3], [1.0; 3]);
     let up = generate::mapped_box([n_up; 3], [1.0; 3], |p| [p[0], p[1], p[2] + 1.0 + gap]);
     let mut facets = lo.facets(|c, n| ((c[2] - 1.0).abs() < 1e-9 && n[2] > 0.5).then_some(17));
     let off = lo.nodes.len();
     let zt = 2.0 + gap;
     let zb = 1.0 + gap;
-    facets.extend(up.facets(|c, n| {
-        if (c[2] - zb).abs() < 1e-9 && n[2] < -0.5 {
-            Some(18)
-        } else if (c[2] - zt).abs() < 1e-9 && n[2] > 0.5 {
-            Some(20)
-        } else {
-            None
-        }
-    })
-    .into_iter()
-    .map(|(f, m)| (f.map(|v| v + off), m)));
+    facets.extend(
+        up.facets(|c, n| {
+            if (c[2] - zb).abs() < 1e-9 && n[2] < -0.5 {
+                Some(18)
+            } else if (c[2] - zt).abs() < 1e-9 && n[2] > 0.5 {
+                Some(20)
+            } else {
+                None
+            }
+        })
+        .into_iter()
+        .map(|(f, m)| (f.map(|v| v + off), m)),
+    );
     let mut nodes = lo.nodes.clone();
     nodes.extend_from_slice(&up.nodes);
     let mut tets = lo.tets.clone();
@@ -41,16 +47,25 @@ fn blocks_problem_n(n_low: usize, n_up: usize, penalty: f64, p: f64, gap: f64) -
     for (i, x) in problem.mesh.nodes().iter().enumerate() {
         // Rollers: symmetry planes x = 0 and y = 0 for both blocks, lower block on z = 0.
         if x[0].abs() < 1e-9 {
-            problem.constraints.push(NodeConstraint::component(i, 0, 0.0));
+            problem
+                .constraints
+                .push(NodeConstraint::component(i, 0, 0.0));
         }
         if x[1].abs() < 1e-9 {
-            problem.constraints.push(NodeConstraint::component(i, 1, 0.0));
+            problem
+                .constraints
+                .push(NodeConstraint::component(i, 1, 0.0));
         }
         if x[2].abs() < 1e-9 {
-            problem.constraints.push(NodeConstraint::component(i, 2, 0.0));
+            problem
+                .constraints
+                .push(NodeConstraint::component(i, 2, 0.0));
         }
     }
-    problem.pressures.push(PressureLoad { materials: vec![20], profile: TimeProfile::constant(p) });
+    problem.pressures.push(PressureLoad {
+        materials: vec![20],
+        profile: TimeProfile::constant(p),
+    });
     problem.contact = Some(ContactConfig::new(vec![17], vec![18], penalty, 0.2));
     problem
 }
@@ -60,10 +75,16 @@ fn pressed_blocks_transmit_the_load_with_penalty_gap() {
     let (p, eps) = (10.0, 1e5);
     let problem = blocks_problem(eps, p, 0.0);
     let mut report = ContactReport::default();
-    let s = run(&problem, &Analysis::Static { time: 1.0 }, &RunOptions::default(), |st: &StepState| {
-        report = st.contact;
-        Ok::<(), std::io::Error>(())
-    }, |_, _| {})
+    let s = run(
+        &problem,
+        &Analysis::Static { time: 1.0 },
+        &RunOptions::default(),
+        |st: &StepState| {
+            report = st.contact;
+            Ok::<(), std::io::Error>(())
+        },
+        |_, _| {},
+    )
     .unwrap();
     let u = &s.displacement;
     // Reaction at the lower block's base equals the applied force p·A = 10.
@@ -81,10 +102,22 @@ fn pressed_blocks_transmit_the_load_with_penalty_gap() {
         report.normal_force, report.area, report.max_penetration, p / eps, report.active_terms, report.iterations
     );
     assert!((base - p).abs() <= 1e-6 * p, "reaction {base}");
-    assert!((report.normal_force - p).abs() <= 1e-6 * p, "contact force {}", report.normal_force);
-    assert!((report.area - 1.0).abs() < 1e-9, "coaptation area {}", report.area);
+    assert!(
+        (report.normal_force - p).abs() <= 1e-6 * p,
+        "contact force {}",
+        report.normal_force
+    );
+    assert!(
+        (report.area - 1.0).abs() < 1e-9,
+        "coaptation area {}",
+        report.area
+    );
     // Node-to-segment on a non-matching interface: the mean gap is p/ε_N, the local one varies.
-    assert!((report.mean_penetration - p / eps).abs() <= 0.02 * p / eps, "mean gap {}", report.mean_penetration);
+    assert!(
+        (report.mean_penetration - p / eps).abs() <= 0.02 * p / eps,
+        "mean gap {}",
+        report.mean_penetration
+    );
     assert!(report.max_penetration <= 1.5 * p / eps);
     // Uniform compression: σ_zz = −p, so the upper block top moves by the elastic shortening of both
     // blocks (2·p/E_oed with lateral rollers? no: lateral expansion is free → uniaxial: ΔL = p L/E) plus
@@ -107,14 +140,23 @@ fn matching_interface_gap_is_exactly_p_over_eps() {
     let (p, eps) = (10.0, 1e5);
     let problem = blocks_problem_n(4, 4, eps, p, 0.0);
     let mut report = ContactReport::default();
-    let s = run(&problem, &Analysis::Static { time: 1.0 }, &RunOptions::default(), |st: &StepState| {
-        report = st.contact;
-        Ok::<(), std::io::Error>(())
-    }, |_, _| {})
+    let s = run(
+        &problem,
+        &Analysis::Static { time: 1.0 },
+        &RunOptions::default(),
+        |st: &StepState| {
+            report = st.contact;
+            Ok::<(), std::io::Error>(())
+        },
+        |_, _| {},
+    )
     .unwrap();
     println!(
         "matching blocks: max penetration {:.6e}, mean {:.6e} (p/ε = {:.1e}), force {:.9}",
-        report.max_penetration, report.mean_penetration, p / eps, report.normal_force
+        report.max_penetration,
+        report.mean_penetration,
+        p / eps,
+        report.normal_force
     );
     assert!((report.max_penetration - p / eps).abs() <= 0.01 * p / eps);
     assert!((report.mean_penetration - p / eps).abs() <= 0.01 * p / eps);
@@ -141,13 +183,21 @@ fn separated_blocks_do_not_interact_and_penalty_convergence() {
         .map(|(i, _)| i)
         .collect();
     for &i in &top {
-        problem.constraints.push(NodeConstraint::fixed_value(i, [0.0, 0.0, -0.1]));
+        problem
+            .constraints
+            .push(NodeConstraint::fixed_value(i, [0.0, 0.0, -0.1]));
     }
     let mut report = ContactReport::default();
-    run(&problem, &Analysis::Static { time: 1.0 }, &RunOptions::default(), |st: &StepState| {
-        report = st.contact;
-        Ok::<(), std::io::Error>(())
-    }, |_, _| {})
+    run(
+        &problem,
+        &Analysis::Static { time: 1.0 },
+        &RunOptions::default(),
+        |st: &StepState| {
+            report = st.contact;
+            Ok::<(), std::io::Error>(())
+        },
+        |_, _| {},
+    )
     .unwrap();
     assert_eq!(report.active_terms, 0);
     assert_eq!(report.area, 0.0);
@@ -156,12 +206,23 @@ fn separated_blocks_do_not_interact_and_penalty_convergence() {
     for eps in [1e4, 1e5, 1e6] {
         let pr = blocks_problem(eps, 10.0, 0.0);
         let mut rep = ContactReport::default();
-        run(&pr, &Analysis::Static { time: 1.0 }, &RunOptions::default(), |st: &StepState| {
-            rep = st.contact;
-            Ok::<(), std::io::Error>(())
-        }, |_, _| {})
+        run(
+            &pr,
+            &Analysis::Static { time: 1.0 },
+            &RunOptions::default(),
+            |st: &StepState| {
+                rep = st.contact;
+                Ok::<(), std::io::Error>(())
+            },
+            |_, _| {},
+        )
         .unwrap();
-        println!("ε_N = {eps:e}: max penetration {:.4e}, mean {:.4e} (p/ε = {:.1e})", rep.max_penetration, rep.mean_penetration, 10.0 / eps);
+        println!(
+            "ε_N = {eps:e}: max penetration {:.4e}, mean {:.4e} (p/ε = {:.1e})",
+            rep.max_penetration,
+            rep.mean_penetration,
+            10.0 / eps
+        );
         pens.push(rep.mean_penetration * eps);
     }
     // The mean gap scales as 1/ε_N.
@@ -183,14 +244,28 @@ fn dynamic_contact_reuses_the_factor() {
         unit_to_kpa: 1.0,
     };
     let mut areas = Vec::new();
-    let s = run(&problem, &Analysis::QuasiStatic { dt: 0.1, steps: 10 }, &RunOptions::default(), |st: &StepState| {
-        areas.push((st.step, st.contact.area, st.contact.normal_force));
-        Ok::<(), std::io::Error>(())
-    }, |_, _| {})
+    let s = run(
+        &problem,
+        &Analysis::QuasiStatic { dt: 0.1, steps: 10 },
+        &RunOptions::default(),
+        |st: &StepState| {
+            areas.push((st.step, st.contact.area, st.contact.normal_force));
+            Ok::<(), std::io::Error>(())
+        },
+        |_, _| {},
+    )
     .unwrap();
-    println!("quasi-static contact: {} factorisations, {} PCG iterations; last {:?}", s.factorisations, s.linear_iterations, areas.last());
+    println!(
+        "quasi-static contact: {} factorisations, {} PCG iterations; last {:?}",
+        s.factorisations,
+        s.linear_iterations,
+        areas.last()
+    );
     assert_eq!(areas.len(), 11);
     let (_, area, force) = areas[10];
-    assert!((area - 1.0).abs() < 1e-9 && (force - 10.0).abs() < 1e-6, "{area} {force}");
+    assert!(
+        (area - 1.0).abs() < 1e-9 && (force - 10.0).abs() < 1e-6,
+        "{area} {force}"
+    );
     assert!(s.factorisations <= 3, "{} factorisations", s.factorisations);
 }

@@ -6,7 +6,8 @@ const A: f64 = 1.0;
 const B: f64 = 2.0;
 
 fn exact_ur(r: f64, nu: f64) -> f64 {
-    A.powi(3) / (B.powi(3) - A.powi(3)) * ((1.0 - 2.0 * nu) * r + (1.0 + nu) * B.powi(3) / (2.0 * r * r))
+    A.powi(3) / (B.powi(3) - A.powi(3))
+        * ((1.0 - 2.0 * nu) * r + (1.0 + nu) * B.powi(3) / (2.0 * r * r))
 }
 
 /// Mean radial displacement at the inner and outer surface nodes.
@@ -23,7 +24,11 @@ fn lame(order: ElementOrder, n_surface: usize, n_radial: usize, nu: f64) -> (f64
         mesh = mesh.elevate_p2_with(|p, q| {
             let rp = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
             let rq = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
-            let d = [p[0] / rp + q[0] / rq, p[1] / rp + q[1] / rq, p[2] / rp + q[2] / rq];
+            let d = [
+                p[0] / rp + q[0] / rq,
+                p[1] / rp + q[1] / rq,
+                p[2] / rp + q[2] / rq,
+            ];
             let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
             let r = 0.5 * (rp + rq);
             [r * d[0] / l, r * d[1] / l, r * d[2] / l]
@@ -33,7 +38,9 @@ fn lame(order: ElementOrder, n_surface: usize, n_radial: usize, nu: f64) -> (f64
     for (i, p) in problem.mesh.nodes().iter().enumerate() {
         for k in 0..3 {
             if p[k].abs() < 1e-12 {
-                problem.constraints.push(NodeConstraint::component(i, k, 0.0));
+                problem
+                    .constraints
+                    .push(NodeConstraint::component(i, k, 0.0));
             }
         }
     }
@@ -88,7 +95,11 @@ fn lame_p2_within_0_2_percent_at_h_0_2() {
     let (ua, ub, ndof) = lame(ElementOrder::P2, 8, 5, 0.3);
     let ea = (ua - 0.8).abs() / 0.8;
     let eb = (ub - 0.3).abs() / 0.3;
-    println!("P2 Lamé ν=0.3 h≈0.2 ({ndof} dofs): u_r(a) = {ua:.6} ({:.4}%), u_r(b) = {ub:.6} ({:.4}%)", 100.0 * ea, 100.0 * eb);
+    println!(
+        "P2 Lamé ν=0.3 h≈0.2 ({ndof} dofs): u_r(a) = {ua:.6} ({:.4}%), u_r(b) = {ub:.6} ({:.4}%)",
+        100.0 * ea,
+        100.0 * eb
+    );
     assert!(ea <= 0.002 && eb <= 0.002);
 }
 
@@ -97,10 +108,17 @@ fn lame_p2_locking_regime_nu_0_488() {
     let (ua, ub, ndof) = lame(ElementOrder::P2, 8, 5, 0.488);
     let ea = (ua - 0.853714).abs() / 0.853714;
     let eb = (ub - 0.219429).abs() / 0.219429;
-    println!("P2 Lamé ν=0.488 ({ndof} dofs): u_r(a) = {ua:.6} ({:.4}%), u_r(b) = {ub:.6} ({:.4}%)", 100.0 * ea, 100.0 * eb);
+    println!(
+        "P2 Lamé ν=0.488 ({ndof} dofs): u_r(a) = {ua:.6} ({:.4}%), u_r(b) = {ub:.6} ({:.4}%)",
+        100.0 * ea,
+        100.0 * eb
+    );
     assert!(ea <= 0.005 && eb <= 0.005);
     // P1 on the same vertices locks visibly (recorded, must under-predict).
     let (ua1, _, _) = lame(ElementOrder::P1, 8, 5, 0.488);
-    println!("P1 Lamé ν=0.488 same mesh: u_r(a) = {ua1:.6} ({:.2}%)", 100.0 * (ua1 - 0.853714) / 0.853714);
+    println!(
+        "P1 Lamé ν=0.488 same mesh: u_r(a) = {ua1:.6} ({:.2}%)",
+        100.0 * (ua1 - 0.853714) / 0.853714
+    );
     assert!(ua1 < ua);
 }

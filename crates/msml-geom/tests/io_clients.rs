@@ -121,7 +121,13 @@ fn check_grid_meshio(v: &Value, g: &UnstructuredGrid, what: &str) {
     assert_eq!(cells.len(), g.num_cells(), "{what}: cell count");
     for (i, (t, ids)) in cells.iter().enumerate() {
         assert_eq!(t.as_str().unwrap(), meshio_name(g.kinds[i]), "{what}: cell {i} type");
-        assert_eq!(&ids[..], g.cell(i), "{what}: cell {i}");
+        // meshio stores wedges in gmsh order and documents the permutation [0, 2, 1, 3, 5, 4] from VTK.
+        let want: Vec<u32> = if g.kinds[i] == CellKind::Wedge {
+            [0, 2, 1, 3, 5, 4].iter().map(|&k| g.cell(i)[k]).collect()
+        } else {
+            g.cell(i).to_vec()
+        };
+        assert_eq!(ids, &want, "{what}: cell {i}");
     }
     check_attrs(&v["point_data"], &g.point_data, what, true);
     check_attrs(&v["cell_data"], &g.cell_data, what, true);
@@ -202,7 +208,9 @@ fn client_grid(r: &mut Rng, with_quadratic: bool) -> UnstructuredGrid {
 #[test]
 fn meshio_and_vtk_read_what_we_write() {
     let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
+    // MSML_IO_KEEP_DIR=1 keeps the written files for inspection after a failure.
+    let d: PathBuf = if std::env::var_os("MSML_IO_KEEP_DIR").is_some() { dir.keep() } else { dir.path().to_path_buf() };
+    let d = d.as_path();
     let mut r = Rng::new(42);
     let mut specs: Vec<(String, PathBuf)> = Vec::new();
     enum Expect {

@@ -62,7 +62,10 @@ fn num(v: &Value, what: &str) -> Result<f64, OperatorError> {
         Value::UInt(x) => Ok(*x as f64),
         Value::ListF(l) if l.len() == 1 => Ok(l[0]),
         Value::ListI(l) if l.len() == 1 => Ok(l[0] as f64),
-        other => Err(OperatorError::domain("E530", format!("{what}: expected a number, got {other:?}"))),
+        other => Err(OperatorError::domain(
+            "E530",
+            format!("{what}: expected a number, got {other:?}"),
+        )),
     }
 }
 
@@ -72,60 +75,113 @@ fn floats(v: &Value, what: &str) -> Result<Vec<f64>, OperatorError> {
         Value::ListI(l) => Ok(l.iter().map(|&x| x as f64).collect()),
         Value::Float(x) => Ok(vec![*x]),
         Value::Int(x) => Ok(vec![*x as f64]),
-        other => Err(OperatorError::domain("E530", format!("{what}: expected a list of numbers, got {other:?}"))),
+        other => Err(OperatorError::domain(
+            "E530",
+            format!("{what}: expected a list of numbers, got {other:?}"),
+        )),
     }
 }
 
 fn param<'a>(e: &'a SceneElement<Value>, name: &str) -> Result<&'a Value, OperatorError> {
     e.params.get(name).ok_or_else(|| {
-        OperatorError::domain("E531", format!("{}:{}:{}: <{}> has no `{name}`", e.span.file.display(), e.span.line, e.span.column, e.tag))
+        OperatorError::domain(
+            "E531",
+            format!(
+                "{}:{}:{}: <{}> has no `{name}`",
+                e.span.file.display(),
+                e.span.line,
+                e.span.column,
+                e.tag
+            ),
+        )
     })
 }
 
-fn triplets(v: &[f64], what: &str, e: &SceneElement<Value>) -> Result<Vec<[f64; 3]>, OperatorError> {
+fn triplets(
+    v: &[f64],
+    what: &str,
+    e: &SceneElement<Value>,
+) -> Result<Vec<[f64; 3]>, OperatorError> {
     if v.len() % 3 != 0 {
         return Err(OperatorError::domain(
             "E532",
-            format!("{}:{}: <{}> {what}: {} values is not a multiple of 3", e.span.file.display(), e.span.line, e.tag, v.len()),
+            format!(
+                "{}:{}: <{}> {what}: {} values is not a multiple of 3",
+                e.span.file.display(),
+                e.span.line,
+                e.tag,
+                v.len()
+            ),
         ));
     }
     Ok(v.chunks(3).map(|c| [c[0], c[1], c[2]]).collect())
 }
 
 /// Pair points with vectors: one vector per point, or one vector for all.
-fn pair(points: Vec<[f64; 3]>, vectors: Vec<[f64; 3]>, e: &SceneElement<Value>) -> Result<Vec<([f64; 3], [f64; 3])>, OperatorError> {
+fn pair(
+    points: Vec<[f64; 3]>,
+    vectors: Vec<[f64; 3]>,
+    e: &SceneElement<Value>,
+) -> Result<Vec<([f64; 3], [f64; 3])>, OperatorError> {
     match vectors.len() {
         1 => Ok(points.into_iter().map(|p| (p, vectors[0])).collect()),
         n if n == points.len() => Ok(points.into_iter().zip(vectors).collect()),
         n => Err(OperatorError::domain(
             "E533",
-            format!("{}:{}: <{}>: {} points but {n} vectors (give one vector, or one per point)", e.span.file.display(), e.span.line, e.tag, points.len()),
+            format!(
+                "{}:{}: <{}>: {} points but {n} vectors (give one vector, or one per point)",
+                e.span.file.display(),
+                e.span.line,
+                e.tag,
+                points.len()
+            ),
         )),
     }
 }
 
 /// BC data of one step from the constraint elements of the groups for that step.
-fn bc_for_step(obj: &SceneObject<Value>, step: &str, node_coords: &dyn Fn(&[i64]) -> Result<Vec<[f64; 3]>, OperatorError>) -> Result<(BcData, Option<Vec<f64>>), OperatorError> {
+fn bc_for_step(
+    obj: &SceneObject<Value>,
+    step: &str,
+    node_coords: &dyn Fn(&[i64]) -> Result<Vec<[f64; 3]>, OperatorError>,
+) -> Result<(BcData, Option<Vec<f64>>), OperatorError> {
     let mut bc = BcData::default();
     let mut geometry = None;
     for g in obj.constraints.iter().filter(|g| g.for_step == step) {
         for e in &g.elements {
             match e.tag.as_str() {
-                "mvGeometryConstraint" => geometry = Some(floats(param(e, "mvGeometry")?, "mvGeometry")?),
+                "mvGeometryConstraint" => {
+                    geometry = Some(floats(param(e, "mvGeometry")?, "mvGeometry")?)
+                }
                 "displacedPointsConstraint" => {
                     let p = triplets(&floats(param(e, "points")?, "points")?, "points", e)?;
-                    let d = triplets(&floats(param(e, "displacements")?, "displacements")?, "displacements", e)?;
+                    let d = triplets(
+                        &floats(param(e, "displacements")?, "displacements")?,
+                        "displacements",
+                        e,
+                    )?;
                     bc.displaced.extend(pair(p, d, e)?);
                 }
                 "displacementConstraint" => {
-                    let idx: Vec<i64> = floats(param(e, "indices")?, "indices")?.iter().map(|&x| x as i64).collect();
+                    let idx: Vec<i64> = floats(param(e, "indices")?, "indices")?
+                        .iter()
+                        .map(|&x| x as i64)
+                        .collect();
                     let p = node_coords(&idx)?;
-                    let d = triplets(&floats(param(e, "displacement")?, "displacement")?, "displacement", e)?;
+                    let d = triplets(
+                        &floats(param(e, "displacement")?, "displacement")?,
+                        "displacement",
+                        e,
+                    )?;
                     bc.displaced.extend(pair(p, d, e)?);
                 }
                 "fixedConstraint" => {
-                    let idx: Vec<i64> = floats(param(e, "indices")?, "indices")?.iter().map(|&x| x as i64).collect();
-                    bc.fixed.extend(node_coords(&idx)?.into_iter().map(|p| (p, [0.0; 3])));
+                    let idx: Vec<i64> = floats(param(e, "indices")?, "indices")?
+                        .iter()
+                        .map(|&x| x as i64)
+                        .collect();
+                    bc.fixed
+                        .extend(node_coords(&idx)?.into_iter().map(|p| (p, [0.0; 3])));
                 }
                 "pointwiseForceConstraint" => {
                     let p = triplets(&floats(param(e, "points")?, "points")?, "points", e)?;
@@ -149,7 +205,14 @@ fn bc_for_step(obj: &SceneObject<Value>, step: &str, node_coords: &dyn Fn(&[i64]
                     }
                 }
                 other => {
-                    return Err(OperatorError::domain("E535", format!("{}:{}: <{other}> is not a constraint the HiFlow3 exporter writes", e.span.file.display(), e.span.line)))
+                    return Err(OperatorError::domain(
+                        "E535",
+                        format!(
+                            "{}:{}: <{other}> is not a constraint the HiFlow3 exporter writes",
+                            e.span.file.display(),
+                            e.span.line
+                        ),
+                    ))
                 }
             }
         }
@@ -168,21 +231,46 @@ impl Exporter for Hiflow3Exporter {
         let env = ctx.environment;
         let obj = match scene.objects.as_slice() {
             [o] => o,
-            [] => return Err(OperatorError::domain("E536", "the scene has no object to export")),
-            _ => return Err(OperatorError::domain("E536", "the HiFlow3 exporter writes one scene object; this scene has several")),
+            [] => {
+                return Err(OperatorError::domain(
+                    "E536",
+                    "the scene has no object to export",
+                ))
+            }
+            _ => {
+                return Err(OperatorError::domain(
+                    "E536",
+                    "the HiFlow3 exporter writes one scene object; this scene has several",
+                ))
+            }
         };
-        let step = env.steps.first().ok_or_else(|| OperatorError::domain("E537", "the environment has no simulation step"))?;
+        let step = env.steps.first().ok_or_else(|| {
+            OperatorError::domain("E537", "the environment has no simulation step")
+        })?;
         let out_dir = ctx.task.out_dir().to_path_buf();
-        let mesh_decl = obj.mesh.as_ref().ok_or_else(|| OperatorError::domain("E538", format!("object `{}` has no <mesh>", obj.id)))?;
+        let mesh_decl = obj.mesh.as_ref().ok_or_else(|| {
+            OperatorError::domain("E538", format!("object `{}` has no <mesh>", obj.id))
+        })?;
         let mesh_file = match &mesh_decl.mesh {
             Value::File(p) => p.clone(),
-            other => return Err(OperatorError::domain("E538", format!("mesh `{}`: expected a mesh file, got {other:?}", mesh_decl.id))),
+            other => {
+                return Err(OperatorError::domain(
+                    "E538",
+                    format!(
+                        "mesh `{}`: expected a mesh file, got {other:?}",
+                        mesh_decl.id
+                    ),
+                ))
+            }
         };
         let mut hf = Hf3Scene::default();
         let mut mesh_rel = relative_inside(&out_dir, &mesh_file);
         if mesh_rel.is_none() {
             // A mesh outside the output folder is copied in, so the scene stays self-contained.
-            let ext = mesh_file.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_else(|| "inp".into());
+            let ext = mesh_file
+                .extension()
+                .map(|e| e.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "inp".into());
             let name = format!("{}_{}_mesh.{ext}", ctx.namebase, obj.id);
             let staged = ctx.task.side_file(&name)?;
             std::fs::copy(&mesh_file, &staged).map_err(|e| OperatorError::file(&mesh_file, e))?;
@@ -190,11 +278,20 @@ impl Exporter for Hiflow3Exporter {
         }
         let mesh_rel = mesh_rel.expect("set above");
         // The solver reads the mesh before the staged copy is renamed: keep its readable path separately.
-        let mesh_for_solver = if mesh_file.starts_with(&out_dir) { mesh_file.clone() } else { msml_core::operator::stage_path(&out_dir.join(&mesh_rel)) };
+        let mesh_for_solver = if mesh_file.starts_with(&out_dir) {
+            mesh_file.clone()
+        } else {
+            msml_core::operator::stage_path(&out_dir.join(&mesh_rel))
+        };
         hf.mesh_filename = mesh_rel.to_string_lossy().replace('\\', "/");
 
         // Material.
-        let region = obj.regions.first().ok_or_else(|| OperatorError::domain("E539", format!("object `{}` has no material region", obj.id)))?;
+        let region = obj.regions.first().ok_or_else(|| {
+            OperatorError::domain(
+                "E539",
+                format!("object `{}` has no material region", obj.id),
+            )
+        })?;
         let mut e_mod = None;
         let mut nu = None;
         for e in &region.elements {
@@ -205,12 +302,22 @@ impl Exporter for Hiflow3Exporter {
                 }
                 "mass" => hf.density = num(param(e, "massDensity")?, "massDensity")?,
                 "materialID" => {}
-                other => return Err(OperatorError::domain("E535", format!("<{other}> is not a material the HiFlow3 exporter writes"))),
+                other => {
+                    return Err(OperatorError::domain(
+                        "E535",
+                        format!("<{other}> is not a material the HiFlow3 exporter writes"),
+                    ))
+                }
             }
         }
         let (e_mod, nu) = match (e_mod, nu) {
             (Some(e), Some(n)) => (e, n),
-            _ => return Err(OperatorError::domain("E539", format!("region `{}` has no <linearElasticMaterial>", region.id))),
+            _ => {
+                return Err(OperatorError::domain(
+                    "E539",
+                    format!("region `{}` has no <linearElasticMaterial>", region.id),
+                ))
+            }
         };
         if !(e_mod > 0.0) || !(nu > -1.0 && nu < 0.5) {
             return Err(OperatorError::domain("E540", format!("region `{}`: youngModulus {e_mod} must be > 0 and poissonRatio {nu} in (-1, 0.5)", region.id)));
@@ -221,12 +328,25 @@ impl Exporter for Hiflow3Exporter {
         // Environment.
         let s = &env.solver;
         let canon = |k, v: &str| msml_core::features::normalise(k, v);
-        hf.solver_name = match canon(msml_core::features::EnumKind::LinearSolver, &s.linear_solver).as_str() {
+        hf.solver_name = match canon(
+            msml_core::features::EnumKind::LinearSolver,
+            &s.linear_solver,
+        )
+        .as_str()
+        {
             "iterativeCG" => "CG".into(),
             "direct" => "Direct".into(),
-            other => return Err(OperatorError::domain("E541", format!("linearSolver `{other}` is not available (use CG or direct)"))),
+            other => {
+                return Err(OperatorError::domain(
+                    "E541",
+                    format!("linearSolver `{other}` is not available (use CG or direct)"),
+                ))
+            }
         };
-        hf.preconditioner_name = canon(msml_core::features::EnumKind::Preconditioner, &s.preconditioner);
+        hf.preconditioner_name = canon(
+            msml_core::features::EnumKind::Preconditioner,
+            &s.preconditioner,
+        );
         hf.platform = s.processing_unit.clone();
         hf.rayleigh_alpha = s.damping_rayleigh_mass;
         hf.rayleigh_beta = s.damping_rayleigh_stiffness;
@@ -240,7 +360,11 @@ impl Exporter for Hiflow3Exporter {
         hf.pressure_end_time = 20.0;
         hf.chordae_pull_strength = 120.0;
         hf.output_path_and_prefix = "SimResults/hf3_elastsim_".into();
-        let contact_switch = s.extra.get("hf3_chanceOfContactBoolean").map(|v| v.trim() == "1").unwrap_or(false);
+        let contact_switch = s
+            .extra
+            .get("hf3_chanceOfContactBoolean")
+            .map(|v| v.trim() == "1")
+            .unwrap_or(false);
         hf.chance_of_contact = contact_switch;
 
         // Node coordinates for index-based constraints.
@@ -249,7 +373,8 @@ impl Exporter for Hiflow3Exporter {
             let g = match grid.get() {
                 Some(g) => g,
                 None => {
-                    let g = msml_geom::io::read_grid(&mesh_file).map_err(|e| OperatorError::file(&mesh_file, e))?;
+                    let g = msml_geom::io::read_grid(&mesh_file)
+                        .map_err(|e| OperatorError::file(&mesh_file, e))?;
                     let _ = grid.set(g);
                     grid.get().expect("just set")
                 }
@@ -259,7 +384,15 @@ impl Exporter for Hiflow3Exporter {
                     g.points
                         .get(usize::try_from(i).unwrap_or(usize::MAX))
                         .map(|p| [p.x, p.y, p.z])
-                        .ok_or_else(|| OperatorError::domain("E542", format!("node index {i} is out of range (mesh has {} nodes)", g.points.len())))
+                        .ok_or_else(|| {
+                            OperatorError::domain(
+                                "E542",
+                                format!(
+                                    "node index {i} is out of range (mesh has {} nodes)",
+                                    g.points.len()
+                                ),
+                            )
+                        })
                 })
                 .collect()
         };
@@ -269,7 +402,13 @@ impl Exporter for Hiflow3Exporter {
             if k == 0 {
                 if let (true, Some(g)) = (contact_switch, geometry.as_ref()) {
                     if g.len() != 4 {
-                        return Err(OperatorError::domain("E543", format!("mvGeometryConstraint: expected [x, y, z, r], got {} values", g.len())));
+                        return Err(OperatorError::domain(
+                            "E543",
+                            format!(
+                                "mvGeometryConstraint: expected [x, y, z, r], got {} values",
+                                g.len()
+                            ),
+                        ));
                     }
                     hf.upper_mv_center_point = Some([g[0], g[1], g[2]]);
                     hf.av_annulus_ring_radius = Some(g[3]);
@@ -287,7 +426,9 @@ impl Exporter for Hiflow3Exporter {
                 if key == "chanceOfContactBoolean" {
                     continue;
                 }
-                hf.set_key(key, v).map_err(|m| OperatorError::domain("E544", format!("environment attribute `{k}`: {m}")))?;
+                hf.set_key(key, v).map_err(|m| {
+                    OperatorError::domain("E544", format!("environment attribute `{k}`: {m}"))
+                })?;
             }
         }
         let scene_name = format!("{}_{}_hf3.xml", ctx.namebase, obj.id);
@@ -301,7 +442,9 @@ impl Exporter for Hiflow3Exporter {
             let script = ctx.task.side_file("Hf3Esim_Command_for_Exec.sh")?;
             std::fs::write(&script, format!("#!/bin/sh\n# Run the prepared simulation (written by msml; numParallelProcessesOnCPU=0).\ncd \"$(dirname \"$0\")\" && msml solve {scene_name}\n"))
                 .map_err(|e| OperatorError::file(&script, e))?;
-            ctx.task.info(&format!("prepared {scene_name} (numParallelProcessesOnCPU=0: not running the solver)"));
+            ctx.task.info(&format!(
+                "prepared {scene_name} (numParallelProcessesOnCPU=0: not running the solver)"
+            ));
             for id in output_ids {
                 ctx.task.set_output(&id, Value::Series(Vec::new()));
             }
@@ -311,14 +454,21 @@ impl Exporter for Hiflow3Exporter {
             ctx.task.announce_stream(id, Value::File(index.clone()));
         }
         let mut solve_scene = hf.clone();
-        solve_scene.mesh_filename = mesh_for_solver.strip_prefix(&out_dir).map(|p| p.to_string_lossy().into_owned()).unwrap_or_default();
+        solve_scene.mesh_filename = mesh_for_solver
+            .strip_prefix(&out_dir)
+            .map(|p| p.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let bc = first_bc.unwrap_or_default();
         let task = &ctx.task;
         let total = hf.max_time_step_its.max(1) as f64;
         let mut progress = |done: usize, _n: usize| task.progress(done as f64 / total);
         let mut log = |m: &str| task.info(m);
         let cancelled = || task.cancelled();
-        let mut hooks = SolveHooks { progress: &mut progress, log: &mut log, cancelled: &cancelled };
+        let mut hooks = SolveHooks {
+            progress: &mut progress,
+            log: &mut log,
+            cancelled: &cancelled,
+        };
         let outcome = solve(&solve_scene, &bc, &out_dir, &mut hooks)?;
         ctx.task.info(&format!(
             "solved {} steps in {:.1} s ({} factorisations, {} linear iterations); {} result files",

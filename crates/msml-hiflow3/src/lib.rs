@@ -2,10 +2,12 @@
 //!
 //! * [`scene`] — the HiFlow3 scene XML (reader and writer).
 //! * [`bcdata`] — the BC data XML (reader and writer).
+//! * [`calculix`] — an Abaqus-style CalculiX deck for cross-checks.
 //! * [`solve`] — the in-process solver driver (scene → `msml-fem` → result series).
 
 pub mod bcdata;
-pub mod scene;
-mod xmltree;
+pub mod calculix;
 pub mod exporter;
+pub mod scene;
 pub mod solve;
+mod xmltree;

@@ -30,8 +30,9 @@ use std::time::Instant;
 use msml_core::stream::SeriesWriter;
 use msml_core::OperatorError;
 use msml_fem::{
-    Analysis, ContactConfig, FemMesh, LinearSolver, Material, NodeConstraint, PointForce, PointTarget, Preconditioner,
-    PressureLoad, Problem, RampSchedule, RayleighDamping, RunError, RunOptions, TimeProfile,
+    Analysis, ContactConfig, FemMesh, LinearSolver, Material, NodeConstraint, PointForce,
+    PointTarget, Preconditioner, PressureLoad, Problem, RampSchedule, RayleighDamping, RunError,
+    RunOptions, TimeProfile,
 };
 use msml_geom::io::{read_grid, write_grid, WriteOptions};
 use msml_geom::series::{SeriesIndex, SeriesMaterial, SeriesStep};
@@ -64,6 +65,29 @@ pub enum SolveError {
     /// Interrupted.
     #[error("cancelled")]
     Cancelled,
+}
+
+impl SolveError {
+    /// Whether the input (scene, BC data, mesh, an unsupported setting) is at fault rather than the solve.
+    pub fn is_invalid_input(&self) -> bool {
+        matches!(
+            self,
+            SolveError::Scene(_)
+                | SolveError::BcData(_)
+                | SolveError::Mesh(_)
+                | SolveError::Unsupported { .. }
+        )
+    }
+
+    /// Process exit code of `msml solve` for this error: 1 invalid input, 2 solver or output failure,
+    /// 130 interrupted.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            SolveError::Cancelled => 130,
+            e if e.is_invalid_input() => 1,
+            _ => 2,
+        }
+    }
 }
 
 impl From<SolveError> for OperatorError {
@@ -102,34 +126,59 @@ pub struct SolveOutcome {
     pub seconds: f64,
     /// Coaptation area of the last output step \[mm²\].
     pub final_contact_area: f64,
+    /// Wall time of K/M assembly \[s\].
+    pub assembly_seconds: f64,
+    /// Wall time of the numeric factorisations \[s\].
+    pub factorisation_seconds: f64,
+    /// Wall time of the time loop without factorisations (solves, contact search, output) \[s\].
+    pub stepping_seconds: f64,
 }
 
 /// A relative path that stays inside its base folder.
 fn inside(base: &Path, rel: &str, key: &str) -> Result<PathBuf, SolveError> {
     let p = Path::new(rel);
     if p.is_absolute() || p.components().any(|c| matches!(c, Component::ParentDir)) {
-        return Err(SolveError::Unsupported { key: key.into(), message: format!("`{rel}` must be a relative path inside the scene's folder") });
+        return Err(SolveError::Unsupported {
+            key: key.into(),
+            message: format!("`{rel}` must be a relative path inside the scene's folder"),
+        });
     }
     Ok(base.join(p))
 }
 
 /// The file-name stem of the result files: the last part of `OutputPathAndPrefix` (`hf3_elastsim_`).
 fn result_base_name(scene: &Hf3Scene) -> String {
-    Path::new(&scene.output_path_and_prefix).file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+    Path::new(&scene.output_path_and_prefix)
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// The `.pvd` index the solver will write for `scene` (`<prefix>_solution.pvd`), inside `scene_dir`.
 pub fn series_index_path(scene: &Hf3Scene, scene_dir: &Path) -> Result<PathBuf, SolveError> {
-    let prefix = inside(scene_dir, &scene.output_path_and_prefix, "OutputPathAndPrefix")?;
+    let prefix = inside(
+        scene_dir,
+        &scene.output_path_and_prefix,
+        "OutputPathAndPrefix",
+    )?;
     let dir = prefix.parent().unwrap_or(scene_dir).to_path_buf();
     Ok(dir.join(format!("{}_solution.pvd", result_base_name(scene))))
 }
 
 /// Solve the scene file at `path` (mesh and BC data resolved against its folder).
-pub fn solve_scene_file(path: &Path, hooks: &mut SolveHooks<'_>) -> Result<SolveOutcome, SolveError> {
+pub fn solve_scene_file(
+    path: &Path,
+    hooks: &mut SolveHooks<'_>,
+) -> Result<SolveOutcome, SolveError> {
     let (scene, warnings) = Hf3Scene::read(path)?;
     for w in warnings {
-        (hooks.log)(&format!("{}:{}:{}: warning: {}", path.display(), w.line, w.column, w.message));
+        (hooks.log)(&format!(
+            "{}:{}:{}: warning: {}",
+            path.display(),
+            w.line,
+            w.column,
+            w.message
+        ));
     }
     let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     let bc_path = inside(&dir, &scene.bc_data_filename, "Mesh/BCdataFilename")?;
@@ -138,9 +187,12 @@ pub fn solve_scene_file(path: &Path, hooks: &mut SolveHooks<'_>) -> Result<Solve
 }
 
 /// Build the mesh: tets (material 10 or any) and boundary facets with their materials from an `.inp` / `.vtu` grid.
-fn fem_mesh(grid: &UnstructuredGrid, file: &str) -> Result<FemMesh, SolveError> {
+pub(crate) fn fem_mesh(grid: &UnstructuredGrid, file: &str) -> Result<FemMesh, SolveError> {
     let nodes: Vec<[f64; 3]> = grid.points.iter().map(|p| [p.x, p.y, p.z]).collect();
-    let mats = grid.cell_data.get(msml_geom::io::inp::MATERIAL_ARRAY).or_else(|| grid.cell_data.get("Material Id"));
+    let mats = grid
+        .cell_data
+        .get(msml_geom::io::inp::MATERIAL_ARRAY)
+        .or_else(|| grid.cell_data.get("Material Id"));
     let mut tets = Vec::new();
     let mut facets = Vec::new();
     for c in 0..grid.num_cells() {
@@ -203,27 +255,131 @@ fn leaflet_ids(mesh: &FemMesh, a: i32, b: i32) -> Vec<i32> {
     id
 }
 
+/// Ring suture points → prescribed displacements on mesh vertices: each point goes to its nearest vertex; several
+/// points on one vertex are averaged (and reported when they differ). Returns (node, displacement) sorted by node,
+/// and human-readable notes.
+pub fn suture_nodes(
+    mesh: &FemMesh,
+    displaced: &[([f64; 3], [f64; 3])],
+) -> (Vec<(usize, [f64; 3])>, Vec<String>) {
+    let pts: Vec<[f64; 3]> = displaced.iter().map(|d| d.0).collect();
+    let mapped = msml_fem::map_points_to_nodes(mesh, &pts);
+    let mut by_node: std::collections::BTreeMap<usize, Vec<[f64; 3]>> = Default::default();
+    let mut max_snap: f64 = 0.0;
+    for (m, d) in mapped.iter().zip(displaced) {
+        max_snap = max_snap.max(m.distance);
+        by_node.entry(m.node).or_default().push(d.1);
+    }
+    let mut notes = Vec::new();
+    if !displaced.is_empty() {
+        notes.push(format!(
+            "{} ring suture points on {} mesh nodes (largest snap distance {:.3} mm)",
+            displaced.len(),
+            by_node.len(),
+            max_snap
+        ));
+    }
+    let mut out = Vec::with_capacity(by_node.len());
+    for (node, ds) in by_node {
+        let n = ds.len() as f64;
+        let mean = [0, 1, 2].map(|k| ds.iter().map(|d| d[k]).sum::<f64>() / n);
+        let spread = ds
+            .iter()
+            .map(|d| {
+                ((d[0] - mean[0]).powi(2) + (d[1] - mean[1]).powi(2) + (d[2] - mean[2]).powi(2))
+                    .sqrt()
+            })
+            .fold(0.0, f64::max);
+        if spread > 1e-9 {
+            notes.push(format!("warning: {} suture points fall on node {node} with different displacements (spread {spread:.3} mm); using their mean", ds.len()));
+        }
+        out.push((node, mean));
+    }
+    (out, notes)
+}
+
+/// Chordae (pointwise Neumann) forces: `scale × vector` \[mN\] applied at the closest point of the closest
+/// boundary facet (barycentric weights on its corners; the nearest vertex when the mesh has no facets), constant
+/// in time. The `calculix` exporter distributes the same weights as `*CLOAD`s.
+pub fn chordae_forces(
+    mesh: &FemMesh,
+    forces: &[([f64; 3], [f64; 3])],
+    scale: f64,
+) -> Vec<PointForce> {
+    if forces.is_empty() {
+        return Vec::new();
+    }
+    let all: Vec<usize> = (0..mesh.facets().len()).collect();
+    let pts: Vec<[f64; 3]> = forces.iter().map(|f| f.0).collect();
+    let targets = msml_fem::map_points_to_facets(mesh, &all, &pts);
+    targets
+        .into_iter()
+        .zip(forces)
+        .map(|(t, f)| {
+            let target = t.map(|(target, _distance)| target).unwrap_or_else(|| {
+                PointTarget::Node(msml_fem::map_points_to_nodes(mesh, &[f.0])[0].node)
+            });
+            PointForce {
+                target,
+                force: [f.1[0] * scale, f.1[1] * scale, f.1[2] * scale],
+                profile: TimeProfile::constant(1.0),
+            }
+        })
+        .collect()
+}
+
 /// Solve `scene` with `bc`; paths in the scene are relative to `scene_dir`.
-pub fn solve(scene: &Hf3Scene, bc: &BcData, scene_dir: &Path, hooks: &mut SolveHooks<'_>) -> Result<SolveOutcome, SolveError> {
+pub fn solve(
+    scene: &Hf3Scene,
+    bc: &BcData,
+    scene_dir: &Path,
+    hooks: &mut SolveHooks<'_>,
+) -> Result<SolveOutcome, SolveError> {
     let start = Instant::now();
     if scene.initial_ref_level != 0 {
-        return Err(SolveError::Unsupported { key: "Mesh/InitialRefLevel".into(), message: "only 0 (no refinement) is supported".into() });
+        return Err(SolveError::Unsupported {
+            key: "Mesh/InitialRefLevel".into(),
+            message: "only 0 (no refinement) is supported".into(),
+        });
     }
     if scene.corot_form {
-        return Err(SolveError::Unsupported { key: "Mesh/corotForm".into(), message: "the corotational form is not implemented; use 0".into() });
+        return Err(SolveError::Unsupported {
+            key: "Mesh/corotForm".into(),
+            message: "the corotational form is not implemented; use 0".into(),
+        });
     }
     let mesh_path = inside(scene_dir, &scene.mesh_filename, "Mesh/Filename")?;
-    let grid = read_grid(&mesh_path).map_err(|e| SolveError::Mesh(e.to_string()))?;
+    let grid = read_grid(&mesh_path).map_err(|e| {
+        let m = e.to_string();
+        let file = mesh_path.display().to_string();
+        SolveError::Mesh(if m.contains(&file) {
+            m
+        } else {
+            format!("{file}: {m}")
+        })
+    })?;
     let mut mesh = fem_mesh(&grid, &mesh_path.display().to_string())?;
     if mesh.reoriented_tets() > 0 {
-        (hooks.log)(&format!("{}: {} negatively oriented tets were reoriented", mesh_path.display(), mesh.reoriented_tets()));
+        (hooks.log)(&format!(
+            "{}: {} negatively oriented tets were reoriented",
+            mesh_path.display(),
+            mesh.reoriented_tets()
+        ));
     }
-    let leaflet = leaflet_ids(&mesh, scene.contact_materials[0], scene.contact_materials[1]);
+    let leaflet = leaflet_ids(
+        &mesh,
+        scene.contact_materials[0],
+        scene.contact_materials[1],
+    );
     if scene.displacement_degree == 2 {
         mesh = mesh.elevate_p2();
     }
     let n_vertices = mesh.n_vertices();
-    let material = Material { lambda: scene.lambda, mu: scene.mu, density: scene.density };
+    let material = Material {
+        lambda: scene.lambda,
+        mu: scene.mu,
+        density: scene.density,
+    };
 
     // Dirichlet data on nodes.
     let mut constraints = Vec::new();
@@ -231,55 +387,45 @@ pub fn solve(scene: &Hf3Scene, bc: &BcData, scene_dir: &Path, hooks: &mut SolveH
     for m in msml_fem::map_points_to_nodes(&mesh, &fixed_pts) {
         constraints.push(NodeConstraint::fixed(m.node));
     }
-    let disp_pts: Vec<[f64; 3]> = bc.displaced.iter().map(|d| d.0).collect();
-    let mapped = msml_fem::map_points_to_nodes(&mesh, &disp_pts);
-    let mut by_node: std::collections::BTreeMap<usize, Vec<[f64; 3]>> = Default::default();
-    let mut max_snap: f64 = 0.0;
-    for (m, d) in mapped.iter().zip(&bc.displaced) {
-        max_snap = max_snap.max(m.distance);
-        by_node.entry(m.node).or_default().push(d.1);
+    let (suture_nodes, notes) = suture_nodes(&mesh, &bc.displaced);
+    for n in notes {
+        (hooks.log)(&n);
     }
-    if !bc.displaced.is_empty() {
-        (hooks.log)(&format!("{} ring suture points on {} mesh nodes (largest snap distance {:.3} mm)", bc.displaced.len(), by_node.len(), max_snap));
-    }
-    for (node, ds) in by_node {
-        let n = ds.len() as f64;
-        let mean = [0, 1, 2].map(|k| ds.iter().map(|d| d[k]).sum::<f64>() / n);
-        let spread = ds.iter().map(|d| ((d[0] - mean[0]).powi(2) + (d[1] - mean[1]).powi(2) + (d[2] - mean[2]).powi(2)).sqrt()).fold(0.0, f64::max);
-        if spread > 1e-9 {
-            (hooks.log)(&format!("warning: {} suture points fall on node {node} with different displacements (spread {spread:.3} mm); using their mean", ds.len()));
-        }
-        constraints.push(NodeConstraint::ramped(node, mean));
+    for (node, d) in suture_nodes {
+        constraints.push(NodeConstraint::ramped(node, d));
     }
 
     // Facet pressures.
-    let present: std::collections::BTreeSet<i32> = mesh.facets().iter().map(|f| f.material).collect();
+    let present: std::collections::BTreeSet<i32> =
+        mesh.facets().iter().map(|f| f.material).collect();
     let mut pressures = Vec::new();
     for (k, nm) in scene.neumann.iter().enumerate() {
         if nm.pressure == 0.0 {
             continue;
         }
         if !present.contains(&nm.material) {
-            (hooks.log)(&format!("NeumannMaterial{} = {}: no facets with this material, ignored", k + 1, nm.material));
+            (hooks.log)(&format!(
+                "NeumannMaterial{} = {}: no facets with this material, ignored",
+                k + 1,
+                nm.material
+            ));
             continue;
         }
         let centre = if k == 0 { 0.25 } else { 0.75 };
-        let profile = TimeProfile::legacy_pulse_mmhg(centre, 0.01 * nm.pressure, scene.pressure_start_time, scene.pressure_end_time);
-        pressures.push(PressureLoad { materials: vec![nm.material], profile });
+        let profile = TimeProfile::legacy_pulse_mmhg(
+            centre,
+            0.01 * nm.pressure,
+            scene.pressure_start_time,
+            scene.pressure_end_time,
+        );
+        pressures.push(PressureLoad {
+            materials: vec![nm.material],
+            profile,
+        });
     }
 
     // Chordae forces at the closest boundary point.
-    let mut point_forces = Vec::new();
-    if !bc.forces.is_empty() {
-        let all: Vec<usize> = (0..mesh.facets().len()).collect();
-        let pts: Vec<[f64; 3]> = bc.forces.iter().map(|f| f.0).collect();
-        let targets = msml_fem::map_points_to_facets(&mesh, &all, &pts);
-        for (t, f) in targets.into_iter().zip(&bc.forces) {
-            let target = t.map(|(target, _distance)| target).unwrap_or_else(|| PointTarget::Node(msml_fem::map_points_to_nodes(&mesh, &[f.0])[0].node));
-            let s = scene.chordae_pull_strength;
-            point_forces.push(PointForce { target, force: [f.1[0] * s, f.1[1] * s, f.1[2] * s], profile: TimeProfile::constant(1.0) });
-        }
-    }
+    let point_forces = chordae_forces(&mesh, &bc.forces, scene.chordae_pull_strength);
     let contact = scene.chance_of_contact.then(|| {
         ContactConfig::new(
             vec![scene.contact_materials[0]],
@@ -290,7 +436,10 @@ pub fn solve(scene: &Hf3Scene, bc: &BcData, scene_dir: &Path, hooks: &mut SolveH
     });
     let mut problem = Problem::new(mesh, material);
     problem.constraints = constraints;
-    problem.ramp = RampSchedule { duration: 1.0, release_after: scene.disp_dir_bcs_release };
+    problem.ramp = RampSchedule {
+        duration: 1.0,
+        release_after: scene.disp_dir_bcs_release,
+    };
     problem.pressures = pressures;
     problem.point_forces = point_forces;
     // `gravity` is the signed z component of the gravitational acceleration (the original wrote −9.81).
@@ -299,13 +448,29 @@ pub fn solve(scene: &Hf3Scene, bc: &BcData, scene_dir: &Path, hooks: &mut SolveH
 
     let linear_solver = match scene.solver_name.as_str() {
         "Direct" | "direct" | "Cholesky" => LinearSolver::Cholesky,
+        // Policy (docs/hiflow3.md, "Linear solver"): `CG` asks for a symmetric solve to an absolute tolerance of
+        // 1e-8; the factor-once sparse Cholesky meets it exactly and is ~100× faster on the MVR meshes, where
+        // K_eff ≈ 21 K is dominated by the nearly incompressible stiffness (ν = 0.488) and SGS-PCG needs hundreds
+        // of iterations per step. `PCG` runs the preconditioned CG literally, warm-started from the last step.
         "CG" => {
+            (hooks.log)(&format!(
+                "LinearSolver/SolverName CG ({}): using the factor-once sparse Cholesky (write PCG to force the iterative solver)",
+                scene.preconditioner_name
+            ));
+            LinearSolver::Cholesky
+        }
+        "PCG" => {
             let pre = if !scene.preconditioning {
                 Preconditioner::None
             } else {
-                Preconditioner::from_hiflow_name(&scene.preconditioner_name).ok_or_else(|| SolveError::Unsupported {
-                    key: "LinearSolver/PreconditionerName".into(),
-                    message: format!("`{}`: use NOPRECOND, JACOBI or SGAUSS_SEIDEL", scene.preconditioner_name),
+                Preconditioner::from_hiflow_name(&scene.preconditioner_name).ok_or_else(|| {
+                    SolveError::Unsupported {
+                        key: "LinearSolver/PreconditionerName".into(),
+                        message: format!(
+                            "`{}`: use NOPRECOND, JACOBI or SGAUSS_SEIDEL",
+                            scene.preconditioner_name
+                        ),
+                    }
                 })?
             };
             LinearSolver::Cg {
@@ -316,36 +481,68 @@ pub fn solve(scene: &Hf3Scene, bc: &BcData, scene_dir: &Path, hooks: &mut SolveH
             }
         }
         other => {
-            return Err(SolveError::Unsupported { key: "LinearSolver/SolverName".into(), message: format!("`{other}`: use CG or Direct") })
+            return Err(SolveError::Unsupported {
+                key: "LinearSolver/SolverName".into(),
+                message: format!("`{other}`: use CG or Direct"),
+            })
         }
     };
     let analysis = if scene.solve_instationary {
         Analysis::Dynamic {
             dt: scene.delta_t,
             steps: scene.max_time_step_its as usize,
-            damping: RayleighDamping { alpha: scene.rayleigh_alpha, beta: scene.rayleigh_beta, factor: scene.damping_factor },
+            damping: RayleighDamping {
+                alpha: scene.rayleigh_alpha,
+                beta: scene.rayleigh_beta,
+                factor: scene.damping_factor,
+            },
             lumped_mass: false,
         }
     } else {
-        Analysis::Static { time: scene.delta_t * scene.max_time_step_its as f64 }
+        Analysis::Static {
+            time: scene.delta_t * scene.max_time_step_its as f64,
+        }
     };
-    let options = RunOptions { linear_solver, output_every: scene.vis_per_x_ts.max(1) as usize, ..Default::default() };
+    let options = RunOptions {
+        linear_solver,
+        output_every: scene.vis_per_x_ts.max(1) as usize,
+        ..Default::default()
+    };
 
     // Output series.
     let index = series_index_path(scene, scene_dir)?;
     let base = result_base_name(scene);
     let mut writer = SeriesWriter::create(&index).map_err(|e| SolveError::Output(e.to_string()))?;
-    let mut meta = SeriesIndex { material: Some(SeriesMaterial { lambda_kpa: scene.lambda, mu_kpa: scene.mu }), ..Default::default() };
+    let mut meta = SeriesIndex {
+        material: Some(SeriesMaterial {
+            lambda_kpa: scene.lambda,
+            mu_kpa: scene.mu,
+        }),
+        ..Default::default()
+    };
 
     // The result grid template: nodes and volume cells of the FE mesh.
     let fem = &problem.mesh;
-    let mut template = UnstructuredGrid { points: fem.nodes().iter().map(|p| P3::new(p[0], p[1], p[2])).collect(), ..Default::default() };
-    let kind = if scene.displacement_degree == 2 { CellKind::QuadraticTetra } else { CellKind::Tetra };
+    let mut template = UnstructuredGrid {
+        points: fem
+            .nodes()
+            .iter()
+            .map(|p| P3::new(p[0], p[1], p[2]))
+            .collect(),
+        ..Default::default()
+    };
+    let kind = if scene.displacement_degree == 2 {
+        CellKind::QuadraticTetra
+    } else {
+        CellKind::Tetra
+    };
     for t in 0..fem.n_tets() {
         let nodes: Vec<u32> = fem.tet(t).iter().map(|&n| n as u32).collect();
         template.push_cell(kind, &nodes);
     }
-    template.cell_data.set(DataArray::int32("Material Id", vec![10; fem.n_tets()]));
+    template
+        .cell_data
+        .set(DataArray::int32("Material Id", vec![10; fem.n_tets()]));
     let mut lid = leaflet;
     lid.resize(fem.n_nodes(), 0);
     if fem.n_nodes() > n_vertices {
@@ -369,13 +566,25 @@ pub fn solve(scene: &Hf3Scene, bc: &BcData, scene_dir: &Path, hooks: &mut SolveH
             let u = state.displacement;
             let mut g = template.clone();
             for k in 0..3 {
-                g.point_data.set(DataArray::float64(format!("u{k}"), u.iter().map(|d| d[k]).collect()));
+                g.point_data.set(DataArray::float64(
+                    format!("u{k}"),
+                    u.iter().map(|d| d[k]).collect(),
+                ));
             }
-            let vecs: Vec<msml_geom::V3> = u.iter().map(|d| msml_geom::V3::new(d[0], d[1], d[2])).collect();
+            let vecs: Vec<msml_geom::V3> = u
+                .iter()
+                .map(|d| msml_geom::V3::new(d[0], d[1], d[2]))
+                .collect();
             g.point_data.set(DataArray::vectors("displacement", &vecs));
-            let name = format!("{base}_solution_np1_RefLvl{ref_lvl}_Tstep.{:04}.vtu", state.step);
+            let name = format!(
+                "{base}_solution_np1_RefLvl{ref_lvl}_Tstep.{:04}.vtu",
+                state.step
+            );
             writer
-                .add_step(state.time, &name, |tmp| write_grid(tmp, &g, &WriteOptions::default()).map_err(|e| OperatorError::file(tmp, e)))
+                .add_step(state.time, &name, |tmp| {
+                    write_grid(tmp, &g, &WriteOptions::default())
+                        .map_err(|e| OperatorError::file(tmp, e))
+                })
                 .map_err(|e| SolveError::Output(e.to_string()))?;
             let max_u = vecs.iter().map(|v| v.norm()).fold(0.0, f64::max);
             let area = problem.contact.as_ref().map(|_| state.contact.area);
@@ -391,7 +600,8 @@ pub fn solve(scene: &Hf3Scene, bc: &BcData, scene_dir: &Path, hooks: &mut SolveH
                 p95_von_mises_kpa: None,
                 leaflets: Vec::new(),
             });
-            meta.write_sidecar(&index).map_err(|e| SolveError::Output(e.to_string()))?;
+            meta.write_sidecar(&index)
+                .map_err(|e| SolveError::Output(e.to_string()))?;
             Ok(())
         },
         |done, total| (hooks.progress)(done, total),
@@ -402,8 +612,11 @@ pub fn solve(scene: &Hf3Scene, bc: &BcData, scene_dir: &Path, hooks: &mut SolveH
         Err(RunError::Output { source, .. }) => return Err(source),
     };
     meta.complete = true;
-    meta.write_sidecar(&index).map_err(|e| SolveError::Output(e.to_string()))?;
-    let files = writer.finish().map_err(|e| SolveError::Output(e.to_string()))?;
+    meta.write_sidecar(&index)
+        .map_err(|e| SolveError::Output(e.to_string()))?;
+    let files = writer
+        .finish()
+        .map_err(|e| SolveError::Output(e.to_string()))?;
     Ok(SolveOutcome {
         index,
         files,
@@ -412,5 +625,8 @@ pub fn solve(scene: &Hf3Scene, bc: &BcData, scene_dir: &Path, hooks: &mut SolveH
         linear_iterations: summary.linear_iterations,
         seconds: start.elapsed().as_secs_f64(),
         final_contact_area: last_area,
+        assembly_seconds: summary.assembly_seconds,
+        factorisation_seconds: summary.factorisation_seconds,
+        stepping_seconds: summary.stepping_seconds,
     })
 }

@@ -19,27 +19,60 @@ fn vm_hwm_mb() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
+/// Process CPU time (user + system) in seconds, from `/proc/self/stat` (clock ticks of 10 ms).
+fn cpu_s() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let after = s.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = after.split_whitespace().collect();
+    let tick = |i: usize| {
+        f.get(i)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+    };
+    (tick(11) + tick(12)) / 100.0
+}
+
 fn reset_hwm() {
     // "5" resets the peak RSS counter (Linux ≥ 4.0); ignore failure elsewhere.
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
 
 fn main() {
-    let seg = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/mitral/P0067/segmentation.vtp"));
-    let out = std::env::var("MSML_BENCH_OUT").map(std::path::PathBuf::from).unwrap_or_else(|_| std::env::temp_dir());
+    let seg = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/mitral/P0067/segmentation.vtp"
+    ));
+    let out = std::env::var("MSML_BENCH_OUT")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|_| std::env::temp_dir());
     let surface = msml_geom::io::read_surface(seg).expect("read segmentation");
-    println!("threads: {}", rayon::current_num_threads());
+    println!(
+        "threads: {}; load average: {}",
+        rayon::current_num_threads(),
+        std::fs::read_to_string("/proc/loadavg")
+            .unwrap_or_default()
+            .trim()
+    );
     for (acc, sm) in [(10.0, 1.0), (7.0, 1.0)] {
         reset_hwm();
         let base = vm_hwm_mb();
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), cpu_s());
         let vti = out.join(format!("p0067_acc{acc}.vti"));
-        let (mv, st) =
-            write_voxelized(&surface, &VoxelizeParams { accuracy_level: acc, smoothing: sm }, &vti, 90).unwrap();
+        let (mv, st) = write_voxelized(
+            &surface,
+            &VoxelizeParams {
+                accuracy_level: acc,
+                smoothing: sm,
+            },
+            &vti,
+            90,
+        )
+        .unwrap();
         println!(
-            "voxelize accuracy {acc} smoothing {sm}: {:.2} s, peak RSS {:.1} MB (before {:.1} MB); full grid {:?} h {:.11} \
+            "voxelize accuracy {acc} smoothing {sm}: {:.2} s wall, {:.2} s CPU, peak RSS {:.1} MB (before {:.1} MB); full grid {:?} h {:.11} \
              origin {:?}; crop {:?} at {:?}; samples {}; max {} >0 {} >=90 {}; file {} bytes",
             t.elapsed().as_secs_f64(),
+            cpu_s() - c,
             vm_hwm_mb(),
             base,
             mv.grid.dims,
@@ -55,7 +88,7 @@ fn main() {
         );
         if acc == 10.0 {
             reset_hwm();
-            let t = Instant::now();
+            let (t, c) = (Instant::now(), cpu_s());
             let img = msml_geom::io::read_image(&vti).expect("read image");
             let t_read = t.elapsed().as_secs_f64();
             let s = extract_isosurface(&img, 90.0).unwrap();
@@ -65,9 +98,10 @@ fn main() {
             msml_geom::io::write_surface(&vtk, &s, &Default::default()).unwrap();
             let m = SurfaceMetrics::of(&s);
             println!(
-                "marching (read {t_read:.2} s, extract {t_mc:.2} s, total with write {:.2} s), peak RSS {:.1} MB: {} points, \
+                "marching (read {t_read:.2} s, extract {t_mc:.2} s, total with write {:.2} s wall, {:.2} s CPU), peak RSS {:.1} MB: {} points, \
                  {} triangles, {} components, {} boundary, {} non-manifold, area {:.2} mm², volume {:.2} mm³",
                 t.elapsed().as_secs_f64(),
+                cpu_s() - c,
                 vm_hwm_mb(),
                 s.points.len(),
                 s.triangles.len(),
@@ -78,5 +112,29 @@ fn main() {
                 m.volume
             );
         }
+    }
+    for (t_mm, layers) in [(0.5, 2), (1.0, 4)] {
+        reset_hwm();
+        let (t, c) = (Instant::now(), cpu_s());
+        let p = msml_meshing::extrude::ShellParams {
+            thickness: t_mm,
+            layers,
+            ..Default::default()
+        };
+        let shell = msml_meshing::extrude::extrude_leaflet_shell(&surface, &p).unwrap();
+        let vtu = out.join("p0067_shell.vtu");
+        msml_geom::io::write_tet_mesh(&vtu, &shell.mesh, &Default::default()).unwrap();
+        println!(
+            "extrude thickness {t_mm} layers {layers} (+ .vtu write): {:.3} s wall, {:.3} s CPU, peak RSS {:.1} MB: \
+             {} nodes, {} tets, {} boundary facets, {} points thinned (min factor {:.3})",
+            t.elapsed().as_secs_f64(),
+            cpu_s() - c,
+            vm_hwm_mb(),
+            shell.mesh.points.len(),
+            shell.mesh.tets.len(),
+            shell.boundary.triangles.len(),
+            shell.thinned_points,
+            shell.min_thickness_scale
+        );
     }
 }

@@ -18,7 +18,8 @@
 //!    Orientation follows from the triangle's winding and the parity of the sort; each tet's volume is then
 //!    checked, never silently flipped. At sharp creases (P0067 has folds of almost 90° between 0.3 mm
 //!    triangles) the inner offset of the full thickness folds over; there the offset of the prism's vertices is
-//!    reduced (×0.7 per round, at most 16 rounds) until every tet is positive — a locally thinner shell,
+//!    reduced (×0.7 per round, graded so neighbours differ by at most 1/0.85, at most 40 rounds) until every
+//!    tet is positive — a locally thinner shell,
 //!    reported as `thinned_points`. If that does not suffice the operator fails with E426.
 //!
 //! Labels by construction: boundary facets of the top layer (atrial side) get `SideLabel` 17/18 (anterior /
@@ -38,7 +39,13 @@ pub const DEFAULT_LAYERS: usize = 2;
 pub const DEFAULT_WELD_TOLERANCE: f64 = 1e-6;
 
 /// Rounds of local thinning at creases before an inverted tet is reported as an error.
-const MAX_THINNING_ROUNDS: usize = 16;
+const MAX_THINNING_ROUNDS: usize = 40;
+/// Sweeps of the vertex-normal correction at folds.
+const NORMAL_SWEEPS: usize = 32;
+/// Smallest cosine between a vertex normal and the normals of its faces that the correction aims for.
+const MIN_NORMAL_COSINE: f64 = 0.2;
+/// Largest thickness ratio between neighbouring points after thinning (as a factor < 1).
+const THINNING_GRADE: f64 = 0.85;
 /// Offset factor applied per thinning round.
 const THINNING_FACTOR: f64 = 0.7;
 
@@ -54,7 +61,11 @@ pub const LABEL_LOWER: i32 = 20;
 pub enum ExtrudeError {
     /// Parameter out of range.
     #[error("E421: parameter `{name}` = {value}: {reason}")]
-    BadParameter { name: &'static str, value: f64, reason: &'static str },
+    BadParameter {
+        name: &'static str,
+        value: f64,
+        reason: &'static str,
+    },
     /// No usable triangles.
     #[error("E422: the surface has no non-degenerate triangles")]
     Empty,
@@ -69,7 +80,11 @@ pub enum ExtrudeError {
     NoNormal(u32),
     /// A tet came out inverted or flat (thickness too large for the local curvature).
     #[error("E426: tet over triangle {triangle} in layer {layer} has volume {volume:e} mm³ ≤ 0; reduce `thickness`")]
-    Inverted { triangle: usize, layer: usize, volume: f64 },
+    Inverted {
+        triangle: usize,
+        layer: usize,
+        volume: f64,
+    },
     /// A triangle references a missing point or a coordinate is not finite.
     #[error("E427: {0}")]
     BadInput(String),
@@ -103,7 +118,11 @@ pub struct ShellParams {
 
 impl Default for ShellParams {
     fn default() -> Self {
-        ShellParams { thickness: DEFAULT_THICKNESS, layers: DEFAULT_LAYERS, weld_tolerance: DEFAULT_WELD_TOLERANCE }
+        ShellParams {
+            thickness: DEFAULT_THICKNESS,
+            layers: DEFAULT_LAYERS,
+            weld_tolerance: DEFAULT_WELD_TOLERANCE,
+        }
     }
 }
 
@@ -132,7 +151,13 @@ pub struct LeafletShell {
 /// Weld points closer than `tol`: the representative of each point (smallest index of its cluster).
 fn weld(points: &[P3], tol: f64) -> Vec<u32> {
     let cell = tol.max(1e-12) * 2.0;
-    let key = |p: &P3| [(p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64];
+    let key = |p: &P3| {
+        [
+            (p.x / cell).floor() as i64,
+            (p.y / cell).floor() as i64,
+            (p.z / cell).floor() as i64,
+        ]
+    };
     // Lookup only; iteration order of the map never reaches the output.
     let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
     let mut rep: Vec<u32> = (0..points.len() as u32).collect();
@@ -162,7 +187,10 @@ fn weld(points: &[P3], tol: f64) -> Vec<u32> {
 }
 
 /// Build the layered shell from an open leaflet surface.
-pub fn extrude_leaflet_shell(surface: &TriSurface, params: &ShellParams) -> Result<LeafletShell, ExtrudeError> {
+pub fn extrude_leaflet_shell(
+    surface: &TriSurface,
+    params: &ShellParams,
+) -> Result<LeafletShell, ExtrudeError> {
     if !(params.thickness.is_finite() && params.thickness > 0.0) {
         return Err(ExtrudeError::BadParameter {
             name: "thickness",
@@ -171,7 +199,11 @@ pub fn extrude_leaflet_shell(surface: &TriSurface, params: &ShellParams) -> Resu
         });
     }
     if params.layers == 0 || params.layers > 64 {
-        return Err(ExtrudeError::BadParameter { name: "layers", value: params.layers as f64, reason: "must be 1…64" });
+        return Err(ExtrudeError::BadParameter {
+            name: "layers",
+            value: params.layers as f64,
+            reason: "must be 1…64",
+        });
     }
     if !(params.weld_tolerance.is_finite() && params.weld_tolerance >= 0.0) {
         return Err(ExtrudeError::BadParameter {
@@ -183,16 +215,23 @@ pub fn extrude_leaflet_shell(surface: &TriSurface, params: &ShellParams) -> Resu
     let np = surface.points.len();
     for (i, p) in surface.points.iter().enumerate() {
         if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
-            return Err(ExtrudeError::BadInput(format!("point {i} has a non-finite coordinate")));
+            return Err(ExtrudeError::BadInput(format!(
+                "point {i} has a non-finite coordinate"
+            )));
         }
     }
     for (t, tri) in surface.triangles.iter().enumerate() {
         if tri.iter().any(|&v| v as usize >= np) {
-            return Err(ExtrudeError::BadInput(format!("triangle {t} references a point beyond {np}")));
+            return Err(ExtrudeError::BadInput(format!(
+                "triangle {t} references a point beyond {np}"
+            )));
         }
     }
-    let vertex_ids: Option<Vec<i64>> =
-        surface.point_data.get("VertexIDs").filter(|a| a.tuples() == np && a.components == 1).map(|a| a.values.to_i64_vec());
+    let vertex_ids: Option<Vec<i64>> = surface
+        .point_data
+        .get("VertexIDs")
+        .filter(|a| a.tuples() == np && a.components == 1)
+        .map(|a| a.values.to_i64_vec());
 
     // 1. Weld and compact.
     let rep = weld(&surface.points, params.weld_tolerance);
@@ -269,7 +308,8 @@ pub fn extrude_leaflet_shell(surface: &TriSurface, params: &ShellParams) -> Resu
         }
         i = j;
     }
-    let has_directed = |t: &[u32; 3], a: u32, b: u32| (0..3).any(|e| t[e] == a && t[(e + 1) % 3] == b);
+    let has_directed =
+        |t: &[u32; 3], a: u32, b: u32| (0..3).any(|e| t[e] == a && t[(e + 1) % 3] == b);
     let mut comp = vec![usize::MAX; tris.len()];
     let mut components = 0;
     for seed in 0..tris.len() {
@@ -279,8 +319,8 @@ pub fn extrude_leaflet_shell(surface: &TriSurface, params: &ShellParams) -> Resu
         comp[seed] = components;
         let mut queue = VecDeque::from([seed]);
         while let Some(t) = queue.pop_front() {
-            for &u in &nbrs[t].clone() {
-                let u = u as usize;
+            for k in 0..nbrs[t].len() {
+                let u = nbrs[t][k] as usize;
                 // Shared edge (a, b) as traversed by t; a consistent neighbour traverses b → a.
                 let tt = tris[t];
                 let (a, b) = (0..3)
@@ -309,7 +349,10 @@ pub fn extrude_leaflet_shell(surface: &TriSurface, params: &ShellParams) -> Resu
     for (t, tri) in tris.iter().enumerate() {
         comp_normal[comp[t]] += face_normal(tri);
     }
-    let atrial = ids.as_ref().and_then(|ids| atrial_axis(&points, ids)).unwrap_or_else(|| comp_normal[0].normalize());
+    let atrial = ids
+        .as_ref()
+        .and_then(|ids| atrial_axis(&points, ids))
+        .unwrap_or_else(|| comp_normal[0].normalize());
     for c in 0..components {
         if comp_normal[c].dot(&atrial) < 0.0 {
             for (t, tri) in tris.iter_mut().enumerate() {
@@ -321,7 +364,18 @@ pub fn extrude_leaflet_shell(surface: &TriSurface, params: &ShellParams) -> Resu
     }
 
     // Anterior/posterior: votes, then breadth-first propagation to unlabelled triangles.
-    let mut side: Vec<i32> = votes.iter().map(|&v| if v > 0 { 17 } else if v < 0 { 18 } else { 0 }).collect();
+    let mut side: Vec<i32> = votes
+        .iter()
+        .map(|&v| {
+            if v > 0 {
+                17
+            } else if v < 0 {
+                18
+            } else {
+                0
+            }
+        })
+        .collect();
     let mut queue: VecDeque<usize> = (0..tris.len()).filter(|&t| side[t] != 0).collect();
     while let Some(t) = queue.pop_front() {
         for &u in &nbrs[t] {
@@ -359,6 +413,36 @@ pub fn extrude_leaflet_shell(surface: &TriSurface, params: &ShellParams) -> Resu
             pn[v] /= l;
         }
     }
+    // A prism over a face stays positive for small offsets only if every vertex normal has a positive component
+    // along the face normal. At sharp folds the area-weighted mean can miss that cone: nudge such normals
+    // towards the faces they lean away from (a few deterministic sweeps).
+    let unit_face: Vec<V3> = tris
+        .iter()
+        .map(|tri| face_normal(tri).normalize())
+        .collect();
+    let mut vertex_faces: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for (ti, tri) in tris.iter().enumerate() {
+        tri.iter()
+            .for_each(|&v| vertex_faces[v as usize].push(ti as u32));
+    }
+    for v in 0..n {
+        for _ in 0..NORMAL_SWEEPS {
+            let mut push = V3::zeros();
+            for &f in &vertex_faces[v] {
+                let c = pn[v].dot(&unit_face[f as usize]);
+                if c < MIN_NORMAL_COSINE {
+                    push += unit_face[f as usize] * (MIN_NORMAL_COSINE - c);
+                }
+            }
+            if push == V3::zeros() {
+                break;
+            }
+            let m = pn[v] + push;
+            if m.norm() > 0.0 {
+                pn[v] = m.normalize();
+            }
+        }
+    }
     let layers = params.layers;
     let t = params.thickness;
     let node = |v: u32, l: usize| v + (l * n) as u32;
@@ -371,8 +455,14 @@ pub fn extrude_leaflet_shell(surface: &TriSurface, params: &ShellParams) -> Resu
         let [p, q, r] = s;
         let cand = [
             ([node(p, l), node(q, l), node(r, l), node(r, l + 1)], true),
-            ([node(p, l), node(q, l), node(q, l + 1), node(r, l + 1)], false),
-            ([node(p, l), node(p, l + 1), node(q, l + 1), node(r, l + 1)], true),
+            (
+                [node(p, l), node(q, l), node(q, l + 1), node(r, l + 1)],
+                false,
+            ),
+            (
+                [node(p, l), node(p, l + 1), node(q, l + 1), node(r, l + 1)],
+                true,
+            ),
         ];
         cand.map(|(mut tet, positive_if_even)| {
             if positive_if_even != even {
@@ -395,6 +485,8 @@ pub fn extrude_leaflet_shell(surface: &TriSurface, params: &ShellParams) -> Resu
     };
     // At sharp creases the inner offset of a full thickness folds over. Thin the shell locally there: shrink
     // the offset of the vertices of every inverted prism until all tets are positive (bounded retries).
+    let mut mesh_edges: Vec<(u32, u32)> = edges.iter().map(|&(a, b, _)| (a, b)).collect();
+    mesh_edges.dedup();
     let mut scale = vec![1.0f64; n];
     let mut mesh_points = build_points(&scale);
     let mut failure = None;
@@ -406,7 +498,11 @@ pub fn extrude_leaflet_shell(surface: &TriSurface, params: &ShellParams) -> Resu
                 for tet in prism_tets(tri, l) {
                     let vol = volume(&mesh_points, &tet);
                     if !(vol > 0.0) {
-                        failure.get_or_insert(ExtrudeError::Inverted { triangle: ti, layer: l, volume: vol });
+                        failure.get_or_insert(ExtrudeError::Inverted {
+                            triangle: ti,
+                            layer: l,
+                            volume: vol,
+                        });
                         tri.iter().for_each(|&v| shrink[v as usize] = true);
                     }
                 }
@@ -418,6 +514,26 @@ pub fn extrude_leaflet_shell(surface: &TriSurface, params: &ShellParams) -> Resu
         for v in 0..n {
             if shrink[v] {
                 scale[v] *= THINNING_FACTOR;
+            }
+        }
+        // Grade the thinning so neighbours differ by at most 1/THINNING_GRADE: an abrupt step in thickness
+        // across a short edge skews the neighbouring prisms and inverts them in turn.
+        loop {
+            let mut changed = false;
+            for &(a, b) in &mesh_edges {
+                let (a, b) = (a as usize, b as usize);
+                let (la, lb) = (scale[b] / THINNING_GRADE, scale[a] / THINNING_GRADE);
+                if scale[a] > la {
+                    scale[a] = la;
+                    changed = true;
+                }
+                if scale[b] > lb {
+                    scale[b] = lb;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
             }
         }
         mesh_points = build_points(&scale);
@@ -449,7 +565,8 @@ pub fn extrude_leaflet_shell(surface: &TriSurface, params: &ShellParams) -> Resu
         btris.push(tri.map(|v| node(v, layers)));
         blabel.push(side[ti]);
     }
-    let boundary_set: std::collections::BTreeSet<(u32, u32)> = boundary_edges.iter().copied().collect();
+    let boundary_set: std::collections::BTreeSet<(u32, u32)> =
+        boundary_edges.iter().copied().collect();
     for tri in &tris {
         for e in 0..3 {
             let (a, b) = (tri[e], tri[(e + 1) % 3]);
@@ -475,11 +592,22 @@ pub fn extrude_leaflet_shell(surface: &TriSurface, params: &ShellParams) -> Resu
         let per_layer: Vec<i32> = (0..=layers).flat_map(|_| ids.iter().copied()).collect();
         point_data.set(DataArray::int32("VertexIDs", per_layer));
     }
-    point_data.set(DataArray::int32("ShellLayer", (0..=layers).flat_map(|l| std::iter::repeat_n(l as i32, n)).collect()));
+    point_data.set(DataArray::int32(
+        "ShellLayer",
+        (0..=layers)
+            .flat_map(|l| std::iter::repeat_n(l as i32, n))
+            .collect(),
+    ));
     let mut cell_data = Attributes::default();
     cell_data.set(DataArray::int32("Materials", vec![1; tets.len()]));
     cell_data.set(DataArray::int32("LeafletLabel", tet_side));
-    let mesh = TetMesh { points: mesh_points.clone(), tets, point_data: point_data.clone(), cell_data, coord_type: CoordType::Float64 };
+    let mesh = TetMesh {
+        points: mesh_points.clone(),
+        tets,
+        point_data: point_data.clone(),
+        cell_data,
+        coord_type: CoordType::Float64,
+    };
     let mut bcd = Attributes::default();
     bcd.set(DataArray::int32("SideLabel", blabel));
     let boundary = TriSurface {
@@ -509,7 +637,9 @@ fn atrial_axis(points: &[P3], ids: &[i32]) -> Option<V3> {
         lm.push(points[ids.iter().position(|&x| x == k)?]);
     }
     let c = P3::from(lm.iter().fold(V3::zeros(), |s, p| s + p.coords) / 16.0);
-    let a: V3 = (0..16).map(|i| 0.5 * (lm[i] - c).cross(&(lm[(i + 1) % 16] - c))).sum();
+    let a: V3 = (0..16)
+        .map(|i| 0.5 * (lm[i] - c).cross(&(lm[(i + 1) % 16] - c)))
+        .sum();
     let l = a.norm();
     (l > 0.0).then(|| -a / l)
 }
@@ -524,21 +654,27 @@ impl msml_core::Operator for ExtrudeLeafletShellOperator {
         let input = ctx.input_path("surfaceMesh")?.to_path_buf();
         let layers = ctx.param_i64_or("layers", DEFAULT_LAYERS as i64)?;
         if !(1..=64).contains(&layers) {
-            return Err(OperatorError::param("layers", format!("{layers} is outside 1…64")));
+            return Err(OperatorError::param(
+                "layers",
+                format!("{layers} is outside 1…64"),
+            ));
         }
         let params = ShellParams {
             thickness: ctx.param_f64_or("thickness", DEFAULT_THICKNESS)?,
             layers: layers as usize,
             weld_tolerance: ctx.param_f64_or("weldTolerance", DEFAULT_WELD_TOLERANCE)?,
         };
-        let surface = crate::geomio::read_surface(&input).map_err(|e| OperatorError::file(&input, e))?;
+        let surface =
+            crate::geomio::read_surface(&input).map_err(|e| OperatorError::file(&input, e))?;
         let shell = extrude_leaflet_shell(&surface, &params)
             .map_err(|e| OperatorError::domain(e.code(), format!("{}: {e}", input.display())))?;
         let out = ctx.output_path("mesh")?;
-        crate::geomio::write_tet_mesh(&shell.mesh, &out).map_err(|e| OperatorError::file(&out, e))?;
+        crate::geomio::write_tet_mesh(&shell.mesh, &out)
+            .map_err(|e| OperatorError::file(&out, e))?;
         if ctx.final_output_path("boundarySurface").is_some() {
             let b = ctx.output_path("boundarySurface")?;
-            crate::geomio::write_surface(&shell.boundary, &b).map_err(|e| OperatorError::file(&b, e))?;
+            crate::geomio::write_surface(&shell.boundary, &b)
+                .map_err(|e| OperatorError::file(&b, e))?;
         }
         ctx.info(&format!(
             "{} points welded, {} triangles dropped, {} component(s), atrial axis ({:.3}, {:.3}, {:.3}); \

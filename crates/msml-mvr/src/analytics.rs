@@ -28,7 +28,12 @@ pub fn geometry_info(ring_points: &[P3]) -> Option<GeometryInfo> {
 impl GeometryInfo {
     /// `[x, y, z, r]`, the `geometry` output.
     pub fn as_list(&self) -> Vec<f64> {
-        vec![self.mid_pt_top.x, self.mid_pt_top.y, self.mid_pt_top.z, self.annulus_radius]
+        vec![
+            self.mid_pt_top.x,
+            self.mid_pt_top.y,
+            self.mid_pt_top.z,
+            self.annulus_radius,
+        ]
     }
     /// The `mvGeometryInfo.txt` text: `midPtTop:(x,y,z);\nannulusRadius:r`, 12 significant digits, no trailing
     /// newline (the original printed Python 2 `str(float)`).
@@ -47,10 +52,20 @@ impl GeometryInfo {
 /// removed), which is what Python 2's `str(float)` printed with 12 digits.
 pub fn format_g(x: f64, digits: usize) -> String {
     if x == 0.0 {
-        return if x.is_sign_negative() { "-0".into() } else { "0".into() };
+        return if x.is_sign_negative() {
+            "-0".into()
+        } else {
+            "0".into()
+        };
     }
     if !x.is_finite() {
-        return if x.is_nan() { "nan".into() } else if x > 0.0 { "inf".into() } else { "-inf".into() };
+        return if x.is_nan() {
+            "nan".into()
+        } else if x > 0.0 {
+            "inf".into()
+        } else {
+            "-inf".into()
+        };
     }
     let digits = digits.max(1);
     let sci = format!("{:.*e}", digits - 1, x);
@@ -66,7 +81,11 @@ pub fn format_g(x: f64, digits: usize) -> String {
 }
 
 fn strip_zeros(s: &str) -> &str {
-    if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.') } else { s }
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        s
+    }
 }
 
 /// Metrics of a closed 16-landmark annulus polygon (annulus or ring).
@@ -159,7 +178,13 @@ pub const LENGTH_SLAB: f64 = 1.0;
 /// Leaflet areas (a triangle belongs to the leaflet most of its 17/18 vertices carry, ties go to its
 /// component's majority) and hinge-to-tip lengths measured in the plane through landmarks 4 and 12 that contains
 /// the atrial axis.
-pub fn leaflet_metrics(points: &[P3], triangles: &[[u32; 3]], ids: &[i64], lm: &[P3; N_LANDMARKS], axis: &V3) -> LeafletMetrics {
+pub fn leaflet_metrics(
+    points: &[P3],
+    triangles: &[[u32; 3]],
+    ids: &[i64],
+    lm: &[P3; N_LANDMARKS],
+    axis: &V3,
+) -> LeafletMetrics {
     let (comp, nc) = mesh::triangle_components(points.len(), triangles);
     let vote = |t: &[u32; 3]| -> i32 {
         t.iter()
@@ -178,7 +203,11 @@ pub fn leaflet_metrics(points: &[P3], triangles: &[[u32; 3]], ids: &[i64], lm: &
     for (t, &c) in triangles.iter().zip(&comp) {
         let a = mesh::area_vector(points, t).norm();
         let v = vote(t);
-        let anterior = if v != 0 { v > 0 } else { comp_vote[c as usize] > 0 };
+        let anterior = if v != 0 {
+            v > 0
+        } else {
+            comp_vote[c as usize] > 0
+        };
         if anterior {
             m.anterior_area += a;
         } else {
@@ -188,14 +217,20 @@ pub fn leaflet_metrics(points: &[P3], triangles: &[[u32; 3]], ids: &[i64], lm: &
     // Slab plane: contains the axis and the 4→12 direction.
     let ap = lm[12] - lm[4];
     let pn = ap.cross(axis);
-    let pn = if pn.norm() > 0.0 { pn.normalize() } else { V3::x() };
+    let pn = if pn.norm() > 0.0 {
+        pn.normalize()
+    } else {
+        V3::x()
+    };
     for (i, p) in points.iter().enumerate() {
         if ((p - lm[4]).dot(&pn)).abs() > LENGTH_SLAB {
             continue;
         }
         match ids[i] {
             landmarks::ANTERIOR => m.anterior_length = m.anterior_length.max((p - lm[4]).norm()),
-            landmarks::POSTERIOR => m.posterior_length = m.posterior_length.max((p - lm[12]).norm()),
+            landmarks::POSTERIOR => {
+                m.posterior_length = m.posterior_length.max((p - lm[12]).norm())
+            }
             _ => {}
         }
     }

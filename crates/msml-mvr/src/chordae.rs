@@ -3,6 +3,7 @@
 
 use msml_geom::{P3, V3};
 
+use crate::classify::Segmentation;
 use crate::error::MvrError;
 use crate::landmarks::ANTERIOR;
 use crate::mesh::{self, BoundarySurface};
@@ -23,7 +24,10 @@ impl DirectionModel {
         match s.to_ascii_lowercase().as_str() {
             "single-point" | "singlepoint" | "single" => Ok(DirectionModel::SinglePoint),
             "pm-tips" | "pmtips" | "tips" => Ok(DirectionModel::PmTips),
-            _ => Err(MvrError::Parameter { name: "directionModel".into(), message: format!("`{s}` is not `single-point` or `pm-tips`") }),
+            _ => Err(MvrError::Parameter {
+                name: "directionModel".into(),
+                message: format!("`{s}` is not `single-point` or `pm-tips`"),
+            }),
         }
     }
 }
@@ -39,11 +43,20 @@ pub struct ChordaeOptions {
     pub tip_factor: f64,
     /// Force direction model.
     pub direction: DirectionModel,
+    /// Rim facets with a vertex closer than this to an annulus point of the segmentation (IDs 0–16) are left
+    /// out, so chordae attach to the free edge only \[mm\]; 0 keeps the original's rim (default).
+    pub annulus_clearance: f64,
 }
 
 impl Default for ChordaeOptions {
     fn default() -> Self {
-        ChordaeOptions { k: 16, delta_z: 15.0, tip_factor: 1.5, direction: DirectionModel::SinglePoint }
+        ChordaeOptions {
+            k: 16,
+            delta_z: 15.0,
+            tip_factor: 1.5,
+            direction: DirectionModel::SinglePoint,
+            annulus_clearance: 0.0,
+        }
     }
 }
 
@@ -73,21 +86,46 @@ pub struct ChordaeBcs {
 }
 
 /// Algorithms 5–6 on the boundary `b` of a mesh with points `points`, given the up/low classification of its
-/// facets; `seg_points`/`seg_ids` are the segmentation's points and labels.
+/// facets and the prepared segmentation.
 pub fn chordae_bcs(
     points: &[P3],
     b: &BoundarySurface,
     upper: &[bool],
-    seg_points: &[P3],
-    seg_ids: &[i64],
+    seg: &Segmentation,
     opts: &ChordaeOptions,
 ) -> Result<ChordaeBcs, MvrError> {
+    let (seg_points, seg_ids) = (&seg.points[..], &seg.ids[..]);
     if opts.k == 0 {
-        return Err(MvrError::Parameter { name: "k".into(), message: "must be at least 1".into() });
+        return Err(MvrError::Parameter {
+            name: "k".into(),
+            message: "must be at least 1".into(),
+        });
     }
     if !(opts.tip_factor.is_finite() && opts.delta_z.is_finite()) {
-        return Err(MvrError::Parameter { name: "deltaZ/tipFactor".into(), message: "must be finite".into() });
+        return Err(MvrError::Parameter {
+            name: "deltaZ/tipFactor".into(),
+            message: "must be finite".into(),
+        });
     }
+    if !(opts.annulus_clearance >= 0.0 && opts.annulus_clearance.is_finite()) {
+        return Err(MvrError::Parameter {
+            name: "annulusClearance".into(),
+            message: format!("must be ≥ 0, got {}", opts.annulus_clearance),
+        });
+    }
+    let near_annulus: Vec<bool> = if opts.annulus_clearance > 0.0 {
+        let ann: Vec<u32> = (0..seg_ids.len() as u32)
+            .filter(|&i| (0..=16).contains(&seg_ids[i as usize]))
+            .collect();
+        let tree = PointTree::with_subset(seg_points, ann);
+        let r2 = opts.annulus_clearance * opts.annulus_clearance;
+        points
+            .iter()
+            .map(|p| tree.nearest(p).is_some_and(|(_, d2)| d2 < r2))
+            .collect()
+    } else {
+        vec![false; points.len()]
+    };
     let n = points.len();
     // C′: lower facets sharing a vertex with an upper facet.
     let mut touches_upper = vec![false; n];
@@ -98,23 +136,39 @@ pub fn chordae_bcs(
             }
         }
     }
-    let rim: Vec<usize> =
-        (0..b.facets.len()).filter(|&i| !upper[i] && b.facets[i].iter().any(|&v| touches_upper[v as usize])).collect();
+    let rim: Vec<usize> = (0..b.facets.len())
+        .filter(|&i| {
+            let f = &b.facets[i];
+            !upper[i]
+                && f.iter().any(|&v| touches_upper[v as usize])
+                && !f.iter().any(|&v| near_annulus[v as usize])
+        })
+        .collect();
     if rim.is_empty() {
-        return Err(MvrError::RimTooSmall { found: 0, k: opts.k });
+        return Err(MvrError::RimTooSmall {
+            found: 0,
+            k: opts.k,
+        });
     }
     // Seed: exact argmin of vertex z over C′ (lower facet index wins ties).
     let mut seed = 0usize; // index into rim
     let mut zmin = f64::INFINITY;
     for (ri, &fi) in rim.iter().enumerate() {
-        let z = b.facets[fi].iter().map(|&v| points[v as usize].z).fold(f64::INFINITY, f64::min);
+        let z = b.facets[fi]
+            .iter()
+            .map(|&v| points[v as usize].z)
+            .fold(f64::INFINITY, f64::min);
         if z < zmin {
             zmin = z;
             seed = ri;
         }
     }
     // Vertex → rim facets (CSR), then a flood fill over shared vertices.
-    let mut pairs: Vec<(u32, u32)> = rim.iter().enumerate().flat_map(|(ri, &fi)| b.facets[fi].map(|v| (v, ri as u32))).collect();
+    let mut pairs: Vec<(u32, u32)> = rim
+        .iter()
+        .enumerate()
+        .flat_map(|(ri, &fi)| b.facets[fi].map(|v| (v, ri as u32)))
+        .collect();
     pairs.sort_unstable();
     let mut start = vec![0usize; n + 1];
     for &(v, _) in &pairs {
@@ -136,12 +190,20 @@ pub fn chordae_bcs(
             }
         }
     }
-    let mut verts: Vec<u32> = rim.iter().zip(&in_c).filter(|(_, &c)| c).flat_map(|(&fi, _)| b.facets[fi]).collect();
+    let mut verts: Vec<u32> = rim
+        .iter()
+        .zip(&in_c)
+        .filter(|(_, &c)| c)
+        .flat_map(|(&fi, _)| b.facets[fi])
+        .collect();
     verts.sort_unstable();
     verts.dedup();
     let rim_component_facets = in_c.iter().filter(|&&c| c).count();
     if verts.len() < opts.k {
-        return Err(MvrError::RimTooSmall { found: verts.len(), k: opts.k });
+        return Err(MvrError::RimTooSmall {
+            found: verts.len(),
+            k: opts.k,
+        });
     }
     // Farthest-first traversal from the seed facet's first vertex; the first index wins ties.
     let first = b.facets[rim[seed]][0];
@@ -169,15 +231,22 @@ pub fn chordae_bcs(
             min_sep = min_sep.min((att[i] - att[j]).norm());
         }
     }
-    // Leaflet of each attachment point: label of the nearest segmentation point.
-    let tree = PointTree::new(seg_points);
-    let anterior: Vec<bool> = att.iter().map(|p| seg_ids[tree.nearest(p).expect("segmentation has points").0 as usize] == ANTERIOR).collect();
+    // Leaflet of each attachment point: the label at its closest point on the segmentation (a nearest-point
+    // query is ambiguous at the commissures, where the unwelded leaflets have coincident points).
+    let anterior: Vec<bool> = att.iter().map(|p| seg.leaflet_at(p) == ANTERIOR).collect();
     let mean = |sel: bool| -> Option<P3> {
-        let v: Vec<&P3> = att.iter().zip(&anterior).filter(|(_, &a)| a == sel).map(|(p, _)| p).collect();
+        let v: Vec<&P3> = att
+            .iter()
+            .zip(&anterior)
+            .filter(|(_, &a)| a == sel)
+            .map(|(p, _)| p)
+            .collect();
         if v.is_empty() {
             None
         } else {
-            Some(P3::from(v.iter().fold(V3::zeros(), |s, p| s + p.coords) / v.len() as f64))
+            Some(P3::from(
+                v.iter().fold(V3::zeros(), |s, p| s + p.coords) / v.len() as f64,
+            ))
         }
     };
     let tips = match (mean(true), mean(false)) {
@@ -190,15 +259,24 @@ pub fn chordae_bcs(
         _ => None,
     };
     let (lo, hi) = mesh::bounding_box(points).expect("mesh has points");
-    let q = P3::new(0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y), lo.z - opts.delta_z);
+    let q = P3::new(
+        0.5 * (lo.x + hi.x),
+        0.5 * (lo.y + hi.y),
+        lo.z - opts.delta_z,
+    );
     let forces = match opts.direction {
         DirectionModel::SinglePoint => att.iter().map(|x| q - x).collect(),
         DirectionModel::PmTips => {
             let (ta, tp) = tips.ok_or_else(|| MvrError::Degenerate {
                 input: "volumeMesh".into(),
-                message: "all chordae attachment points lie on one leaflet; the pm-tips model needs both".into(),
+                message:
+                    "all chordae attachment points lie on one leaflet; the pm-tips model needs both"
+                        .into(),
             })?;
-            att.iter().zip(&anterior).map(|(x, &a)| if a { ta - x } else { tp - x }).collect()
+            att.iter()
+                .zip(&anterior)
+                .map(|(x, &a)| if a { ta - x } else { tp - x })
+                .collect()
         }
     };
     Ok(ChordaeBcs {

@@ -42,7 +42,10 @@ impl SideAlgorithm {
         match s.to_ascii_lowercase().as_str() {
             "halfspaces" | "half-spaces" | "2" | "algorithm2" => Ok(SideAlgorithm::HalfSpaces),
             "normals" | "1" | "algorithm1" => Ok(SideAlgorithm::Normals),
-            _ => Err(MvrError::Parameter { name: "sideAlgorithm".into(), message: format!("`{s}` is not `halfspaces` or `normals`") }),
+            _ => Err(MvrError::Parameter {
+                name: "sideAlgorithm".into(),
+                message: format!("`{s}` is not `halfspaces` or `normals`"),
+            }),
         }
     }
 }
@@ -74,19 +77,30 @@ pub struct Segmentation {
 
 impl Segmentation {
     /// Validate and prepare `s` (named `input` in errors).
-    pub fn new(input: &str, s: &TriSurface, orientation: NormalOrientation) -> Result<Self, MvrError> {
+    pub fn new(
+        input: &str,
+        s: &TriSurface,
+        orientation: NormalOrientation,
+    ) -> Result<Self, MvrError> {
         mesh::check_surface(input, s)?;
         let ids = landmarks::vertex_ids(input, s)?;
         for label in [ANTERIOR, POSTERIOR] {
             if !ids.contains(&label) {
-                return Err(MvrError::MissingLeafletLabel { input: input.into(), label: label as u32 });
+                return Err(MvrError::MissingLeafletLabel {
+                    input: input.into(),
+                    label: label as u32,
+                });
             }
         }
         let landmarks = landmarks::collect_landmarks(input, &s.points, &ids)?;
         let (_, axis) = landmarks::atrial_axis(&landmarks.points);
         // Consistent winding per edge-connected component first (VTK's normal filter with consistency on did
         // this in the original), then the explicit atrial orientation per component.
-        let mut oriented = TriSurface { points: s.points.clone(), triangles: s.triangles.clone(), ..Default::default() };
+        let mut oriented = TriSurface {
+            points: s.points.clone(),
+            triangles: s.triangles.clone(),
+            ..Default::default()
+        };
         let report = msml_geom::query::orient_consistently(&mut oriented);
         let component = report.component.clone();
         let n_comp = report.num_components();
@@ -98,7 +112,10 @@ impl Segmentation {
             .iter()
             .map(|m| {
                 let mean = if m.norm() > 0.0 { m.normalize() } else { *m };
-                (mean, orientation == NormalOrientation::Atrial && mean.dot(&axis) < 0.0)
+                (
+                    mean,
+                    orientation == NormalOrientation::Atrial && mean.dot(&axis) < 0.0,
+                )
             })
             .collect();
         let normals = oriented
@@ -107,11 +124,17 @@ impl Segmentation {
             .zip(&component)
             .map(|(t, &c)| {
                 let n = mesh::triangle_normal(&s.points, t);
-                if component_orientation[c as usize].1 { -n } else { n }
+                if component_orientation[c as usize].1 {
+                    -n
+                } else {
+                    n
+                }
             })
             .collect();
         let rewound = report.flipped.len();
-        let labelled: Vec<u32> = (0..ids.len() as u32).filter(|&i| matches!(ids[i as usize], ANTERIOR | POSTERIOR)).collect();
+        let labelled: Vec<u32> = (0..ids.len() as u32)
+            .filter(|&i| matches!(ids[i as usize], ANTERIOR | POSTERIOR))
+            .collect();
         Ok(Segmentation {
             locator: TriangleLocator::new(&s.points, &s.triangles),
             leaflet_points: PointTree::with_subset(&s.points, labelled),
@@ -131,14 +154,42 @@ impl Segmentation {
     /// through its closest point p′ with normal N′(c′), −1 otherwise (a zero counts as −1, as in the paper).
     pub fn half_space_vote(&self, v: &P3) -> i32 {
         let c = self.locator.closest(v).expect("segmentation has triangles");
-        if self.normals[c.triangle as usize].dot(&(v - c.point)) > 0.0 { 1 } else { -1 }
+        if self.normals[c.triangle as usize].dot(&(v - c.point)) > 0.0 {
+            1
+        } else {
+            -1
+        }
     }
 
     /// The leaflet label (17/18) of the labelled point of S′ nearest to `v`. This is exactly the first labelled
     /// point the original's growing k-nearest search meets, found directly, so it always terminates.
     pub fn nearest_leaflet_label(&self, v: &P3) -> i64 {
-        let (i, _) = self.leaflet_points.nearest(v).expect("labels checked in new()");
+        let (i, _) = self
+            .leaflet_points
+            .nearest(v)
+            .expect("labels checked in new()");
         self.ids[i as usize]
+    }
+
+    /// Leaflet label (17/18) at the closest point of S′ to `v`: the majority of the 17/18 labels of the closest
+    /// triangle's vertices, or the nearest labelled point if that triangle carries none. Unlike a nearest-point
+    /// query this is unambiguous where the two unwelded leaflets have coincident points (the commissures).
+    pub fn leaflet_at(&self, v: &P3) -> i64 {
+        let c = self.locator.closest(v).expect("segmentation has triangles");
+        let t = self.triangles[c.triangle as usize];
+        let vote: i32 = t
+            .iter()
+            .map(|&i| match self.ids[i as usize] {
+                ANTERIOR => 1,
+                POSTERIOR => -1,
+                _ => 0,
+            })
+            .sum();
+        match vote.cmp(&0) {
+            std::cmp::Ordering::Greater => ANTERIOR,
+            std::cmp::Ordering::Less => POSTERIOR,
+            std::cmp::Ordering::Equal => self.nearest_leaflet_label(v),
+        }
     }
 
     /// `VertexIDs` of the S′ point nearest to `v` (any label).
@@ -149,25 +200,39 @@ impl Segmentation {
 }
 
 /// Upper (true) or lower (false) side of every facet of S (`facets` index into `points`).
-pub fn classify_sides(seg: &Segmentation, points: &[P3], facets: &[[u32; 3]], alg: SideAlgorithm) -> Vec<bool> {
+pub fn classify_sides(
+    seg: &Segmentation,
+    points: &[P3],
+    facets: &[[u32; 3]],
+    alg: SideAlgorithm,
+) -> Vec<bool> {
     match alg {
         SideAlgorithm::HalfSpaces => {
             // One vote per vertex, computed once per vertex (a facet's indicator is the sum of its vertices' votes).
             let mut used: Vec<u32> = facets.iter().flatten().copied().collect();
             used.sort_unstable();
             used.dedup();
-            let votes: Vec<i32> = used.par_iter().map(|&v| seg.half_space_vote(&points[v as usize])).collect();
+            let votes: Vec<i32> = used
+                .par_iter()
+                .map(|&v| seg.half_space_vote(&points[v as usize]))
+                .collect();
             let mut vote_of = vec![0i32; points.len()];
             for (&v, &s) in used.iter().zip(&votes) {
                 vote_of[v as usize] = s;
             }
-            facets.iter().map(|f| f.iter().map(|&v| vote_of[v as usize]).sum::<i32>() > 0).collect()
+            facets
+                .iter()
+                .map(|f| f.iter().map(|&v| vote_of[v as usize]).sum::<i32>() > 0)
+                .collect()
         }
         SideAlgorithm::Normals => facets
             .par_iter()
             .map(|f| {
                 let n = mesh::triangle_normal(points, f);
-                let c = seg.locator.closest(&points[f[0] as usize]).expect("segmentation has triangles");
+                let c = seg
+                    .locator
+                    .closest(&points[f[0] as usize])
+                    .expect("segmentation has triangles");
                 n.dot(&seg.normals[c.triangle as usize]) > 0.0
             })
             .collect(),
@@ -180,15 +245,34 @@ pub fn classify_leaflets(seg: &Segmentation, points: &[P3], facets: &[[u32; 3]])
     facets
         .par_iter()
         .map(|f| {
-            f.iter().map(|&v| if seg.nearest_leaflet_label(&points[v as usize]) == ANTERIOR { 1 } else { -1 }).sum::<i32>() > 0
+            f.iter()
+                .map(|&v| {
+                    if seg.nearest_leaflet_label(&points[v as usize]) == ANTERIOR {
+                        1
+                    } else {
+                        -1
+                    }
+                })
+                .sum::<i32>()
+                > 0
         })
         .collect()
 }
 
 /// Facet material IDs: lower 20, upper anterior 17, upper posterior 18.
-pub fn facet_materials(seg: &Segmentation, points: &[P3], facets: &[[u32; 3]], alg: SideAlgorithm) -> Vec<i64> {
+pub fn facet_materials(
+    seg: &Segmentation,
+    points: &[P3],
+    facets: &[[u32; 3]],
+    alg: SideAlgorithm,
+) -> Vec<i64> {
     let upper = classify_sides(seg, points, facets, alg);
-    let upper_facets: Vec<[u32; 3]> = facets.iter().zip(&upper).filter(|(_, &u)| u).map(|(f, _)| *f).collect();
+    let upper_facets: Vec<[u32; 3]> = facets
+        .iter()
+        .zip(&upper)
+        .filter(|(_, &u)| u)
+        .map(|(f, _)| *f)
+        .collect();
     let anterior = classify_leaflets(seg, points, &upper_facets);
     let mut a = anterior.into_iter();
     upper
@@ -207,9 +291,14 @@ pub fn facet_materials(seg: &Segmentation, points: &[P3], facets: &[[u32; 3]], a
 
 /// Number of edge-connected components of the facet subset `sel` (used to check label sets in tests and reports).
 pub fn edge_components(facets: &[[u32; 3]], sel: &[bool]) -> usize {
+    component_sizes(facets, sel).len()
+}
+
+/// Facet counts of the edge-connected components of the facet subset `sel`, largest first.
+pub fn component_sizes(facets: &[[u32; 3]], sel: &[bool]) -> Vec<usize> {
     let chosen: Vec<usize> = (0..facets.len()).filter(|&i| sel[i]).collect();
     if chosen.is_empty() {
-        return 0;
+        return Vec::new();
     }
     // (edge key, local facet index), sorted so shared edges are adjacent.
     let mut edges: Vec<((u32, u32), u32)> = Vec::with_capacity(chosen.len() * 3);
@@ -237,5 +326,11 @@ pub fn edge_components(facets: &[[u32; 3]], sel: &[bool]) -> usize {
             }
         }
     }
-    (0..chosen.len() as u32).filter(|&i| find(&mut parent, i) == i).count()
+    let mut size = vec![0usize; chosen.len()];
+    for i in 0..chosen.len() as u32 {
+        size[find(&mut parent, i) as usize] += 1;
+    }
+    let mut sizes: Vec<usize> = size.into_iter().filter(|&s| s > 0).collect();
+    sizes.sort_unstable_by(|a, b| b.cmp(a));
+    sizes
 }

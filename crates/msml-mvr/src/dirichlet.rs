@@ -22,7 +22,10 @@ impl MidpointMode {
         match s.to_ascii_lowercase().as_str() {
             "compatible" | "compat" | "original" => Ok(MidpointMode::Compatible),
             "snap" | "nodes" | "snaptonodes" => Ok(MidpointMode::SnapToNodes),
-            _ => Err(MvrError::Parameter { name: "midpointMode".into(), message: format!("`{s}` is not `compatible` or `snap`") }),
+            _ => Err(MvrError::Parameter {
+                name: "midpointMode".into(),
+                message: format!("`{s}` is not `compatible` or `snap`"),
+            }),
         }
     }
 }
@@ -40,7 +43,11 @@ pub struct DirichletOptions {
 
 impl Default for DirichletOptions {
     fn default() -> Self {
-        DirichletOptions { max_displacement: 30.0, reverse_ring: false, midpoints: MidpointMode::Compatible }
+        DirichletOptions {
+            max_displacement: 30.0,
+            reverse_ring: false,
+            midpoints: MidpointMode::Compatible,
+        }
     }
 }
 
@@ -72,11 +79,17 @@ pub fn ring_dirichlet_bcs(
     ring: &AnnulusLandmarks,
     opts: &DirichletOptions,
 ) -> Result<DirichletBcs, MvrError> {
-    if !(opts.max_displacement > 0.0) {
-        return Err(MvrError::Parameter { name: "maxDisplacement".into(), message: format!("must be > 0, got {}", opts.max_displacement) });
+    if opts.max_displacement.is_nan() || opts.max_displacement <= 0.0 {
+        return Err(MvrError::Parameter {
+            name: "maxDisplacement".into(),
+            message: format!("must be > 0, got {}", opts.max_displacement),
+        });
     }
     if boundary_vertices.is_empty() {
-        return Err(MvrError::Degenerate { input: "volumeMesh".into(), message: "has no boundary vertices".into() });
+        return Err(MvrError::Degenerate {
+            input: "volumeMesh".into(),
+            message: "has no boundary vertices".into(),
+        });
     }
     let mut warnings = valve.warnings.clone();
     warnings.extend(ring.warnings.iter().cloned());
@@ -87,14 +100,20 @@ pub fn ring_dirichlet_bcs(
     let mut ring_pts = ring.points;
     if va * ra <= 0.0 {
         if !opts.reverse_ring {
-            return Err(MvrError::OrientationMismatch { valve: va, ring: ra });
+            return Err(MvrError::OrientationMismatch {
+                valve: va,
+                ring: ra,
+            });
         }
         ring_pts = std::array::from_fn(|k| ring.points[(N_LANDMARKS - k) % N_LANDMARKS]);
         warnings.push(format!("ring landmarks run opposite to the valve's (vector areas {va:.1} vs {ra:.1} mm²); reversed as requested"));
     }
     for (k, p) in ring_pts.iter().enumerate() {
         if p.coords.norm() < 1e-9 {
-            return Err(MvrError::TargetAtOrigin { index: 2 * k, what: format!("ring landmark {k}") });
+            return Err(MvrError::TargetAtOrigin {
+                index: 2 * k,
+                what: format!("ring landmark {k}"),
+            });
         }
     }
     let tree = PointTree::with_subset(mesh_points, boundary_vertices.to_vec());
@@ -120,7 +139,9 @@ pub fn ring_dirichlet_bcs(
     }
     // Extra points on long segments: squared length exceeds the mean squared length by more than 75 %.
     let m = vp.len();
-    let d2: Vec<f64> = (0..m).map(|i| (vp[(i + 1) % m] - vp[i]).norm_squared()).collect();
+    let d2: Vec<f64> = (0..m)
+        .map(|i| (vp[(i + 1) % m] - vp[i]).norm_squared())
+        .collect();
     let mean = d2.iter().sum::<f64>() / m as f64;
     for i in 0..m {
         if d2[i] - mean > 0.75 * mean {
@@ -142,8 +163,13 @@ pub fn ring_dirichlet_bcs(
     for i in 0..vp.len() {
         let d = rp[i] - vp[i];
         let mag = d.norm();
-        if !(mag <= opts.max_displacement) {
-            return Err(MvrError::DisplacementTooLarge { index: i, what: roles[i].clone(), magnitude: mag, bound: opts.max_displacement });
+        if mag.is_nan() || mag > opts.max_displacement {
+            return Err(MvrError::DisplacementTooLarge {
+                index: i,
+                what: roles[i].clone(),
+                magnitude: mag,
+                bound: opts.max_displacement,
+            });
         }
         disp.push(d);
     }
@@ -162,9 +188,22 @@ pub fn ring_dirichlet_bcs(
         if nodes[a] == nodes[b] {
             let delta = (disp[a] - disp[b]).norm();
             if delta > 1e-9 {
-                return Err(MvrError::ConflictingNodeConstraint { first: a, second: b, node: nodes[a], delta });
+                return Err(MvrError::ConflictingNodeConstraint {
+                    first: a,
+                    second: b,
+                    node: nodes[a],
+                    delta,
+                });
             }
         }
     }
-    Ok(DirichletBcs { points: vp, displacements: disp, roles, nodes, node_distances, snap_distances: snap, warnings })
+    Ok(DirichletBcs {
+        points: vp,
+        displacements: disp,
+        roles,
+        nodes,
+        node_distances,
+        snap_distances: snap,
+        warnings,
+    })
 }

@@ -25,7 +25,11 @@ impl PointTree {
     pub fn with_subset(points: &[P3], mut ids: Vec<u32>) -> Self {
         let mut axis = vec![0u8; ids.len()];
         build(points, &mut ids, &mut axis, 0);
-        PointTree { points: points.to_vec(), order: ids, axis }
+        PointTree {
+            points: points.to_vec(),
+            order: ids,
+            axis,
+        }
     }
 
     /// Number of indexed points.
@@ -61,7 +65,11 @@ impl PointTree {
         }
         let ax = self.axis[mid] as usize;
         let diff = q[ax] - p[ax];
-        let (first, second) = if diff <= 0.0 { ((lo, mid), (mid + 1, hi)) } else { ((mid + 1, hi), (lo, mid)) };
+        let (first, second) = if diff <= 0.0 {
+            ((lo, mid), (mid + 1, hi))
+        } else {
+            ((mid + 1, hi), (lo, mid))
+        };
         self.search(q, first.0, first.1, best);
         // `<=` keeps equal-distance candidates on the far side reachable for the index tie-break.
         if diff * diff <= best.1 {
@@ -84,9 +92,15 @@ fn build(points: &[P3], ids: &mut [u32], axis: &mut [u8], depth: usize) {
             hi[k] = hi[k].max(p[k]);
         }
     }
-    let ax = (0..3).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])).then(b.cmp(&a))).unwrap_or(depth % 3);
+    let ax = (0..3)
+        .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])).then(b.cmp(&a)))
+        .unwrap_or(depth % 3);
     let mid = ids.len() / 2;
-    ids.select_nth_unstable_by(mid, |&a, &b| points[a as usize][ax].total_cmp(&points[b as usize][ax]).then(a.cmp(&b)));
+    ids.select_nth_unstable_by(mid, |&a, &b| {
+        points[a as usize][ax]
+            .total_cmp(&points[b as usize][ax])
+            .then(a.cmp(&b))
+    });
     axis[mid] = ax as u8;
     let (left, right) = ids.split_at_mut(mid);
     let (la, ra) = axis.split_at_mut(mid);
@@ -132,8 +146,16 @@ impl Aabb {
 
 #[derive(Debug, Clone)]
 enum Node {
-    Leaf { bbox: Aabb, start: usize, end: usize },
-    Inner { bbox: Aabb, left: usize, right: usize },
+    Leaf {
+        bbox: Aabb,
+        start: usize,
+        end: usize,
+    },
+    Inner {
+        bbox: Aabb,
+        left: usize,
+        right: usize,
+    },
 }
 
 /// A bounding-volume hierarchy over triangles for closest-point queries (the `vtkCellLocator::FindClosestPoint`
@@ -154,9 +176,21 @@ impl TriangleLocator {
         let mut order: Vec<u32> = (0..triangles.len() as u32).collect();
         let centroids: Vec<P3> = triangles
             .iter()
-            .map(|t| P3::from((points[t[0] as usize].coords + points[t[1] as usize].coords + points[t[2] as usize].coords) / 3.0))
+            .map(|t| {
+                P3::from(
+                    (points[t[0] as usize].coords
+                        + points[t[1] as usize].coords
+                        + points[t[2] as usize].coords)
+                        / 3.0,
+                )
+            })
             .collect();
-        let mut loc = TriangleLocator { points: points.to_vec(), triangles: triangles.to_vec(), order: Vec::new(), nodes: Vec::new() };
+        let mut loc = TriangleLocator {
+            points: points.to_vec(),
+            triangles: triangles.to_vec(),
+            order: Vec::new(),
+            nodes: Vec::new(),
+        };
         if !triangles.is_empty() {
             let n = order.len();
             loc.build(&mut order, 0, n, &centroids);
@@ -195,10 +229,18 @@ impl TriangleLocator {
         }
         self.nodes.push(Node::Leaf { bbox, start, end }); // placeholder
         let ext = bbox.hi - bbox.lo;
-        let ax = if ext.x >= ext.y && ext.x >= ext.z { 0 } else if ext.y >= ext.z { 1 } else { 2 };
+        let ax = if ext.x >= ext.y && ext.x >= ext.z {
+            0
+        } else if ext.y >= ext.z {
+            1
+        } else {
+            2
+        };
         let mid = (start + end) / 2;
         order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
-            centroids[a as usize][ax].total_cmp(&centroids[b as usize][ax]).then(a.cmp(&b))
+            centroids[a as usize][ax]
+                .total_cmp(&centroids[b as usize][ax])
+                .then(a.cmp(&b))
         });
         let left = self.build(order, start, mid, centroids);
         let right = self.build(order, mid, end, centroids);
@@ -211,7 +253,12 @@ impl TriangleLocator {
         if self.nodes.is_empty() {
             return None;
         }
-        let mut best = ClosestPoint { triangle: u32::MAX, point: *q, bary: [0.0; 3], dist2: f64::INFINITY };
+        let mut best = ClosestPoint {
+            triangle: u32::MAX,
+            point: *q,
+            bary: [0.0; 3],
+            dist2: f64::INFINITY,
+        };
         let mut stack = vec![0usize];
         while let Some(n) = stack.pop() {
             match &self.nodes[n] {
@@ -229,7 +276,12 @@ impl TriangleLocator {
                         );
                         let d2 = (p - q).norm_squared();
                         if d2 < best.dist2 || (d2 == best.dist2 && t < best.triangle) {
-                            best = ClosestPoint { triangle: t, point: p, bary, dist2: d2 };
+                            best = ClosestPoint {
+                                triangle: t,
+                                point: p,
+                                bary,
+                                dist2: d2,
+                            };
                         }
                     }
                 }
@@ -321,17 +373,25 @@ mod tests {
     use super::*;
 
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((*seed >> 11) as f64) / ((1u64 << 53) as f64)
     }
 
     #[test]
     fn kd_tree_matches_brute_force() {
         let mut s = 7u64;
-        let pts: Vec<P3> = (0..500).map(|_| P3::new(lcg(&mut s) * 10.0, lcg(&mut s) * 3.0, lcg(&mut s))).collect();
+        let pts: Vec<P3> = (0..500)
+            .map(|_| P3::new(lcg(&mut s) * 10.0, lcg(&mut s) * 3.0, lcg(&mut s)))
+            .collect();
         let tree = PointTree::new(&pts);
         for _ in 0..200 {
-            let q = P3::new(lcg(&mut s) * 12.0 - 1.0, lcg(&mut s) * 4.0, lcg(&mut s) * 2.0);
+            let q = P3::new(
+                lcg(&mut s) * 12.0 - 1.0,
+                lcg(&mut s) * 4.0,
+                lcg(&mut s) * 2.0,
+            );
             let (i, d2) = tree.nearest(&q).unwrap();
             let (bi, bd) = pts
                 .iter()
@@ -365,18 +425,29 @@ mod tests {
         }
         let loc = TriangleLocator::new(&pts, &tris);
         for _ in 0..300 {
-            let q = P3::new(lcg(&mut s) * 7.0 - 1.0, lcg(&mut s) * 7.0 - 1.0, lcg(&mut s) * 4.0 - 2.0);
+            let q = P3::new(
+                lcg(&mut s) * 7.0 - 1.0,
+                lcg(&mut s) * 7.0 - 1.0,
+                lcg(&mut s) * 4.0 - 2.0,
+            );
             let c = loc.closest(&q).unwrap();
             let bd = tris
                 .iter()
                 .map(|t| {
-                    let (p, _) = closest_on_triangle(&q, &pts[t[0] as usize], &pts[t[1] as usize], &pts[t[2] as usize]);
+                    let (p, _) = closest_on_triangle(
+                        &q,
+                        &pts[t[0] as usize],
+                        &pts[t[1] as usize],
+                        &pts[t[2] as usize],
+                    );
                     (p - q).norm_squared()
                 })
                 .fold(f64::INFINITY, f64::min);
             assert!((c.dist2 - bd).abs() < 1e-12);
             let t = tris[c.triangle as usize];
-            let rebuilt = pts[t[0] as usize].coords * c.bary[0] + pts[t[1] as usize].coords * c.bary[1] + pts[t[2] as usize].coords * c.bary[2];
+            let rebuilt = pts[t[0] as usize].coords * c.bary[0]
+                + pts[t[1] as usize].coords * c.bary[1]
+                + pts[t[2] as usize].coords * c.bary[2];
             assert!((rebuilt - c.point.coords).norm() < 1e-9);
         }
     }

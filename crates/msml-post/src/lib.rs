@@ -3,10 +3,13 @@
 //! * [`stress`] — strain, von Mises and principal stress on P1/P2 tetrahedral results.
 //! * [`process`] — one result file → the deformed mesh with stress arrays and its summary figures.
 //! * [`render`], [`picture`] — a small software rasteriser; valve pictures with a colour bar; time plots.
-//! * [`ops`] — the registered operators `vonMisesStressComputation_mvrPostProcessingAnalytics` and `RenderValve`.
+//! * [`report`] — `summary.json` and the offline `report.html`; [`standalone`] — `msml post DIR`.
+//! * [`ops`] — the registered operators `vonMisesStressComputation_mvrPostProcessingAnalytics`, `RenderValve`, `MvrReport`.
 
 pub mod ops;
 pub mod picture;
 pub mod process;
 pub mod render;
+pub mod report;
+pub mod standalone;
 pub mod stress;

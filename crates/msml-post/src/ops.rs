@@ -76,6 +76,12 @@ impl Operator for VonMisesStressComputation {
         let mut last: Option<msml_geom::UnstructuredGrid> = None;
         let mut watcher = ctx.watch_series("path_to_sim_results")?;
         let mut position = 0usize;
+        // File-name prefix of the per-step results (the original's `_SimResults_with_vMstressVis_` idea).
+        let prefix = match ctx.param("outputPrefix") {
+            Some(Value::Str(s)) if !s.contains(['/', '\\']) && s != ".." => s.clone(),
+            Some(_) => return Err(OperatorError::param("outputPrefix", "expects a plain file-name prefix")),
+            None => "step_".to_string(),
+        };
         while let Some(step_file) = watcher.next_step()? {
             ctx.check_cancelled()?;
             let grid = read_grid(&step_file).map_err(|e| OperatorError::file(&step_file, e))?;
@@ -90,7 +96,7 @@ impl Operator for VonMisesStressComputation {
             let file_name = step_file.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
             let src_step = producer.as_ref().and_then(|m| m.steps.iter().find(|s| s.file.ends_with(&file_name)).cloned());
             let time = src_step.as_ref().map(|s| s.time).unwrap_or(position as f64);
-            let rel = format!("{stem}_steps/step_{ts:04}.vtu");
+            let rel = format!("{stem}_steps/{prefix}{ts:04}.vtu");
             writer.add_step(time, &rel, |tmp| {
                 msml_geom::io::write_grid(tmp, &out, &msml_geom::io::WriteOptions::default()).map_err(|e| OperatorError::file(tmp, e))
             })?;
@@ -268,4 +274,229 @@ impl Operator for RenderValve {
 /// The staged (not yet renamed) twin of a side file written in this task.
 fn stage_of(_ctx: &TaskContext<'_>, fin: &Path) -> Result<PathBuf, OperatorError> {
     Ok(msml_core::operator::stage_path(fin))
+}
+
+/// The run report of an MVR simulation: `summary.json` and `report.html` in the output folder root.
+#[derive(Default)]
+pub struct MvrReport;
+
+msml_core::register_operator!("MvrReport", "1.0.0", MvrReport);
+
+fn read_json(path: &Path) -> Result<serde_json::Value, OperatorError> {
+    let text = std::fs::read_to_string(path).map_err(|e| OperatorError::file(path, e))?;
+    serde_json::from_str(&text).map_err(|e| OperatorError::file(path, format!("not JSON: {e}")))
+}
+
+/// Ring figures for the summary: from a ring-metrics JSON (flat numbers, or an analytics record with a
+/// `ring.landmarks` object) and the per-landmark mismatch.
+fn ring_section(ring: Option<&serde_json::Value>, analytics: Option<&serde_json::Value>) -> Option<serde_json::Value> {
+    let mut out = serde_json::Map::new();
+    let mut take_numbers = |v: &serde_json::Value, prefix: &str| {
+        if let serde_json::Value::Object(m) = v {
+            for (k, x) in m {
+                if x.is_number() {
+                    out.insert(format!("{prefix}{k}"), x.clone());
+                }
+            }
+        }
+    };
+    let src = ring.or(analytics)?;
+    // An analytics record nests the ring; a ring-metrics file is flat.
+    match src.get("ring") {
+        Some(r) => {
+            take_numbers(r.get("landmarks").unwrap_or(r), "");
+            take_numbers(r, "");
+        }
+        None => take_numbers(src, ""),
+    }
+    if let Some(u) = src.get("undersizing") {
+        take_numbers(u, "undersizing_");
+    }
+    let mismatch = src
+        .get("ring_annulus_mismatch_mm")
+        .or_else(|| src.get("mismatch_mm"))
+        .or_else(|| analytics.and_then(|a| a.get("ring_annulus_mismatch_mm")))
+        .and_then(|m| m.as_array())
+        .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect::<Vec<f64>>());
+    if let Some(m) = mismatch {
+        let finite: Vec<f64> = m.iter().cloned().filter(|x| x.is_finite()).collect();
+        if !finite.is_empty() {
+            out.insert("mismatch_mean_mm".into(), serde_json::json!(finite.iter().sum::<f64>() / finite.len() as f64));
+            out.insert("mismatch_max_mm".into(), serde_json::json!(finite.iter().cloned().fold(0.0, f64::max)));
+        }
+        out.insert("mismatch_mm".into(), serde_json::json!(m));
+    }
+    out.remove("vector_area_mm2");
+    Some(serde_json::Value::Object(out))
+}
+
+/// Build the report's summary from the stress series index and the optional geometry records.
+/// `landmarks`: the 16 annulus landmarks (before the repair), when known.
+pub fn build_summary(
+    stress_series: &Path,
+    analytics: Option<&serde_json::Value>,
+    ring: Option<&serde_json::Value>,
+    landmarks: Option<&[msml_geom::P3; crate::report::N_LANDMARKS]>,
+) -> Result<serde_json::Value, OperatorError> {
+    use crate::report::{displaced_landmarks, leaflet_name, PolygonMetrics};
+    use serde_json::json;
+    let side = SeriesIndex::sidecar_path(stress_series);
+    let meta = SeriesIndex::read(&side).map_err(|e| OperatorError::file(&side, e))?;
+    let last = meta
+        .steps
+        .last()
+        .ok_or_else(|| OperatorError::domain("E407", format!("{}: the series holds no step", side.display())))?;
+    let mut s = serde_json::Map::new();
+    if let Some(m) = meta.material {
+        s.insert("material".into(), json!({"lambda_kpa": m.lambda_kpa, "mu_kpa": m.mu_kpa}));
+    }
+    let steps: Vec<serde_json::Value> = meta
+        .steps
+        .iter()
+        .map(|st| {
+            let mut o = json!({"step": st.step, "time_s": st.time, "max_von_mises_kpa": st.max_von_mises_kpa,
+                "p95_von_mises_kpa": st.p95_von_mises_kpa, "max_displacement_mm": st.max_displacement_mm});
+            if let Some(a) = st.contact_area_mm2 {
+                o["coaptation_area_mm2"] = json!(a);
+            }
+            o
+        })
+        .collect();
+    s.insert("steps".into(), json!(steps));
+    let coapt: Vec<serde_json::Value> = meta
+        .steps
+        .iter()
+        .filter_map(|st| st.contact_area_mm2.map(|a| json!({"step": st.step, "time_s": st.time, "area_mm2": a})))
+        .collect();
+    s.insert("coaptation_area_over_time".into(), json!(coapt));
+    let mut leaflets = serde_json::Map::new();
+    for l in &last.leaflets {
+        leaflets.insert(
+            leaflet_name(l.leaflet_id),
+            json!({"max_von_mises_kpa": l.max_von_mises_kpa, "p95_von_mises_kpa": l.p95_von_mises_kpa}),
+        );
+    }
+    s.insert(
+        "stress_last_step".into(),
+        json!({"step": last.step, "time_s": last.time, "max_von_mises_kpa": last.max_von_mises_kpa,
+            "p95_von_mises_kpa": last.p95_von_mises_kpa, "leaflets": leaflets}),
+    );
+    if let Some(a) = analytics {
+        let mut ann = serde_json::Map::new();
+        if let Some(rec) = a.get("annulus") {
+            ann.insert("analytics".into(), rec.clone());
+        }
+        if let Some(lm) = landmarks {
+            let dir = stress_series.parent().unwrap_or(Path::new(""));
+            let file = dir.join(&last.file);
+            let grid = read_grid(&file).map_err(|e| OperatorError::file(&file, e))?;
+            let u = displacement_of(&grid)
+                .ok_or_else(|| OperatorError::domain("E405", format!("{}: no displacement arrays", file.display())))?;
+            let reference: Vec<msml_geom::P3> = grid.points.iter().zip(&u).map(|(p, d)| p - d).collect();
+            let (moved, worst) = displaced_landmarks(lm, &reference, &u)
+                .ok_or_else(|| OperatorError::domain("E409", format!("{}: the result mesh has no points", file.display())))?;
+            ann.insert("before".into(), PolygonMetrics::of(lm).to_json());
+            ann.insert("after".into(), PolygonMetrics::of(&moved).to_json());
+            ann.insert("landmark_to_node_max_mm".into(), json!(worst));
+        }
+        s.insert("annulus".into(), serde_json::Value::Object(ann));
+    }
+    if let Some(r) = ring_section(ring, analytics) {
+        s.insert("ring".into(), r);
+    }
+    Ok(serde_json::Value::Object(s))
+}
+
+/// `href` of `file` relative to `from` (the report's folder), when `file` lies below it.
+fn relative_href(file: &Path, from: &Path) -> Option<String> {
+    file.strip_prefix(from).ok().map(|r| r.components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect::<Vec<_>>().join("/"))
+}
+
+impl Operator for MvrReport {
+    fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
+        let series = ctx.input_path("stressSeries")?.to_path_buf();
+        let opt_json = |ctx: &TaskContext<'_>, port: &str| -> Result<Option<serde_json::Value>, OperatorError> {
+            match ctx.input_opt(port) {
+                Some(Value::File(p)) => read_json(p).map(Some),
+                Some(other) => Err(OperatorError::Input { port: port.into(), message: format!("expected a JSON file, got {other:?}") }),
+                None => Ok(None),
+            }
+        };
+        let analytics = opt_json(ctx, "annulusMetrics")?;
+        let ring = opt_json(ctx, "ringMetrics")?;
+        // Landmarks: listed in the analytics record, or from the annotated segmentation (VertexIDs 0..15).
+        let mut landmarks = analytics.as_ref().and_then(crate::report::landmarks_from_json);
+        if landmarks.is_none() {
+            if let Some(Value::File(p)) = ctx.input_opt("segmentation") {
+                let ds = msml_geom::io::read(p).map_err(|e| OperatorError::file(p, e))?;
+                let surf = match ds {
+                    msml_geom::Dataset::PolyData(s) => s,
+                    _ => return Err(OperatorError::Input { port: "segmentation".into(), message: "expected a surface (.vtp)".into() }),
+                };
+                let ids = surf.point_data.get("VertexIDs").map(|a| a.values.to_f64_vec()).ok_or_else(|| {
+                    OperatorError::domain("E410", format!("{}: no `VertexIDs` point array", p.display()))
+                })?;
+                let ids: Vec<i64> = ids.iter().map(|&x| x.round() as i64).collect();
+                landmarks = Some(crate::report::landmarks_from_vertex_ids(&surf.points, &ids).ok_or_else(|| {
+                    OperatorError::domain("E410", format!("{}: annulus landmarks 0..15 are not all present in `VertexIDs`", p.display()))
+                })?);
+            }
+        }
+        if analytics.is_some() && landmarks.is_none() {
+            ctx.info("annulus landmarks unknown (no `annulus_landmarks_mm` in the analytics record, no `segmentation`): no after-repair annulus metrics");
+        }
+        let summary = build_summary(&series, analytics.as_ref(), ring.as_ref(), landmarks.as_ref())?;
+        let sweep = match ctx.input_opt("sweepTable") {
+            Some(Value::File(p)) => Some(crate::report::Table::parse_csv(&std::fs::read_to_string(p).map_err(|e| OperatorError::file(p, e))?)),
+            _ => None,
+        };
+        let out_dir = ctx.out_dir().to_path_buf();
+        let mut figures = Vec::new();
+        for (port, caption) in [("atrialView", "Deformed valve coloured by von Mises stress, seen from the atrium"), ("sideView", "Side view"), ("timePlot", "Coaptation area and peak stress over time")] {
+            if let Some(Value::File(p)) = ctx.input_opt(port).cloned() {
+                let p = p.as_path();
+                let href = match relative_href(p, &out_dir) {
+                    Some(h) => h,
+                    None => {
+                        // A picture outside the output folder is copied next to the report, so it opens offline.
+                        let name = format!("report_{port}.png");
+                        let staged = ctx.side_file(&name)?;
+                        std::fs::copy(p, &staged).map_err(|e| OperatorError::file(p, e))?;
+                        name
+                    }
+                };
+                figures.push(crate::report::Figure { caption: caption.into(), href });
+            }
+        }
+        let html = crate::report::render_html(&summary, &figures, sweep.as_ref());
+        let text = crate::report::to_pretty(&summary);
+        let sp = ctx.side_file("summary.json")?;
+        std::fs::write(&sp, &text).map_err(|e| OperatorError::file(&sp, e))?;
+        let target = ctx.final_output_path("report").map(Path::to_path_buf);
+        let root_html = out_dir.join("report.html");
+        if target.as_deref() != Some(root_html.as_path()) {
+            let hp = ctx.side_file("report.html")?;
+            std::fs::write(&hp, &html).map_err(|e| OperatorError::file(&hp, e))?;
+        }
+        match target {
+            Some(t) => {
+                // The port's own copy: links relative to its folder.
+                let dir = t.parent().unwrap_or(&out_dir).to_path_buf();
+                let figs: Vec<_> = figures
+                    .iter()
+                    .map(|f| {
+                        let abs = out_dir.join(&f.href);
+                        crate::report::Figure { caption: f.caption.clone(), href: relative_href(&abs, &dir).unwrap_or_else(|| f.href.clone()) }
+                    })
+                    .collect();
+                let p = ctx.output_path("report")?;
+                std::fs::write(&p, crate::report::render_html(&summary, &figs, sweep.as_ref())).map_err(|e| OperatorError::file(&p, e))?;
+            }
+            None => ctx.set_output("report", Value::File(root_html)),
+        }
+        if let Some(st) = summary.get("stress_last_step") {
+            ctx.info(&format!("last step: max von Mises {} kPa, p95 {} kPa", st["max_von_mises_kpa"], st["p95_von_mises_kpa"]));
+        }
+        Ok(())
+    }
 }

@@ -21,6 +21,34 @@ pub enum PostError {
     /// Stress computation failed.
     #[error("{file}: {source}")]
     Stress { file: String, source: StressError },
+    /// A folder holds no result files.
+    #[error("E407: {dir}: no result files (.vtu or .pvtu, `_deformedSolution` files are skipped)")]
+    NoResults { dir: String },
+    /// Neither explicit Lamé constants nor a sidecar with the material.
+    #[error("E406: {dir}: no material: pass --lambda and --mu [kPa], or keep the solver's .series.json sidecar next to the results")]
+    NoMaterial { dir: String },
+    /// File system error.
+    #[error("E409: {path}: {message}")]
+    Io { path: String, message: String },
+}
+
+impl PostError {
+    /// The stable error code (`E4xx`).
+    pub fn code(&self) -> &'static str {
+        match self {
+            PostError::Geom(_) => "E400",
+            PostError::NoDisplacement { .. } => "E405",
+            PostError::Stress { source, .. } => match source {
+                StressError::Count { .. } => "E401",
+                StressError::Degenerate { .. } => "E402",
+                StressError::NoVolumeCells => "E403",
+                StressError::NonFinite { .. } => "E404",
+            },
+            PostError::NoResults { .. } => "E407",
+            PostError::NoMaterial { .. } => "E406",
+            PostError::Io { .. } => "E409",
+        }
+    }
 }
 
 /// Summary figures of one processed step.

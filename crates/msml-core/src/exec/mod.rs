@@ -109,9 +109,17 @@ impl RunReport {
     }
 }
 
-/// A run could not even start (output or cache folder unusable).
+/// A run could not even start (output or cache folder unusable, or in use by another run).
 #[derive(Debug, thiserror::Error)]
 pub enum ExecError {
+    /// Another live `msml` process (or another run in this process) is using the output folder.
+    #[error("E348: {path} is in use by another msml run (process {pid}); wait for it or pick another -o")]
+    Busy {
+        /// The output folder.
+        path: PathBuf,
+        /// The process holding `OUT/.msml-lock`.
+        pid: u32,
+    },
     /// A folder could not be created or read.
     #[error("E340: {path}: {message}")]
     Folder {

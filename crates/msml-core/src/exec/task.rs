@@ -208,12 +208,15 @@ fn remove_output(path: &Path, out_dir: &Path, cache_dir: &Path) {
     let _ = std::fs::remove_file(completion_marker(path));
 }
 
+/// What an operator call left behind: its result, outputs set, staged (temporary, final) pairs, announced ports.
+type CallResult = (Result<(), OperatorError>, BTreeMap<String, Value>, Vec<(PathBuf, PathBuf)>, Vec<String>);
+
 fn run_implementation(
     env: &TaskEnv<'_>,
     imp: Implementation,
     r: &Resolved,
     targets: &BTreeMap<String, PathBuf>,
-) -> (Result<(), OperatorError>, BTreeMap<String, Value>, Vec<(PathBuf, PathBuf)>, Vec<String>) {
+) -> CallResult {
     let task = &env.plan.tasks[env.index];
     let ctx = TaskContext::new(&task.id, &r.inputs, &r.params, targets, env.out_dir, env.reporter)
         .with_stream_hooks(env.hooks);

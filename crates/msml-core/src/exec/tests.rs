@@ -125,6 +125,21 @@ inventory::submit! {
     }
 }
 
+/// Panics, or (with `forget`) returns Ok without setting its value output.
+#[derive(Default)]
+struct TestBuggy;
+impl Operator for TestBuggy {
+    fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
+        if ctx.param_bool_or("forget", false)? {
+            return Ok(());
+        }
+        let p = ctx.output_path("out")?;
+        std::fs::write(&p, "x").map_err(|e| OperatorError::file(&p, e))?;
+        panic!("index out of bounds");
+    }
+}
+crate::register_operator!("TestBuggy", "1", TestBuggy);
+
 fn s(v: &str) -> Binding {
     Binding::Const(Value::Str(v.into()))
 }
@@ -153,6 +168,10 @@ fn task(
     let mut file_outputs = BTreeMap::new();
     match op {
         "TestWrite" => {
+            outputs = vec!["out".to_string(), "len".to_string()];
+            file_outputs.insert("out".to_string(), PathBuf::from(out.unwrap()));
+        }
+        "TestBuggy" => {
             outputs = vec!["out".to_string(), "len".to_string()];
             file_outputs.insert("out".to_string(), PathBuf::from(out.unwrap()));
         }
@@ -399,6 +418,50 @@ fn a_target_that_is_not_a_file_inside_the_output_folder_is_refused() {
 }
 
 #[test]
+fn panics_and_missing_outputs_fail_the_task_cleanly() {
+    let out = tempfile::tempdir().unwrap();
+    let p = plan(vec![
+        task("p", "TestBuggy", vec![], vec![], Some("p.txt")),
+        task("m", "TestBuggy", vec![], vec![("forget", Binding::Const(Value::Bool(true)))], Some("m.txt")),
+        task("w", "TestWrite", vec![], vec![("text", s("w"))], Some("w.txt")),
+    ]);
+    let rep = run(&p, out.path(), 2);
+    assert_eq!(statuses(&rep.manifest), st(&[("p", Failed), ("m", Failed), ("w", Ran)]));
+    assert_eq!(rep.manifest.tasks[0].error.as_deref(), Some("E349: operator panicked: index out of bounds"));
+    assert!(rep.manifest.tasks[1].error.as_ref().unwrap().starts_with("E344: output `out` was not written"));
+    assert!(!out.path().join("p.txt").exists());
+    assert!(no_temporaries(out.path()));
+    // Nothing of a failed task is cached.
+    let rep = run(&p, out.path(), 2);
+    assert_eq!(statuses(&rep.manifest), st(&[("p", Failed), ("m", Failed), ("w", Cached)]));
+}
+
+#[test]
+fn converters_are_keyed_and_reported_as_converters() {
+    let out = tempfile::tempdir().unwrap();
+    let mut conv = task(
+        "converter_1",
+        "TestWrite",
+        vec![("src", r(0, "out"))],
+        vec![("text", s("!"))],
+        Some("a_auto_converted.txt"),
+    );
+    conv.kind = TaskKind::Converter { from: "VTK".into(), to: "VTU".into() };
+    let p = plan(vec![task("a", "TestWrite", vec![], vec![("text", s("A"))], Some("a.txt")), conv]);
+    let rep = run(&p, out.path(), 1);
+    let c = rep.manifest.task("converter_1").unwrap();
+    assert_eq!((c.kind.as_str(), c.status), ("converter", Ran));
+    assert_eq!(c.converter, Some(crate::manifest::ConverterTypes { from: "VTK".into(), to: "VTU".into() }));
+    assert_eq!(std::fs::read_to_string(out.path().join("a_auto_converted.txt")).unwrap(), "A!");
+    // Same operator as a plain task: a different key (the node kind and the types are part of it).
+    let mut plain = p.clone();
+    plain.tasks[1].kind = TaskKind::Operator;
+    let out2 = tempfile::tempdir().unwrap();
+    let rep2 = run(&plain, out2.path(), 1);
+    assert_ne!(rep2.manifest.tasks[1].cache_key, c.cache_key);
+}
+
+#[test]
 fn interpolation_renders_file_stems_and_numbers() {
     let out = tempfile::tempdir().unwrap();
     let p = plan(vec![
@@ -484,6 +547,7 @@ fn streaming_consumer_starts_before_the_producer_ends() {
     assert_eq!(rep.exit_code(), 0, "{:?}", rep.failures());
     let (sim, post) = (rep.manifest.task("sim").unwrap(), rep.manifest.task("post").unwrap());
     assert!(post.start.unwrap() < sim.end.unwrap(), "consumer must start while the producer streams");
+    assert!(post.streamed && !sim.streamed);
     assert!(post.end.unwrap() >= sim.end.unwrap());
     assert_eq!(std::fs::read_to_string(out.path().join("post.txt")).unwrap(), "0\n1\n2\n3\n4\n");
     assert!(out.path().join("sim/sim.pvd.complete").exists());
@@ -565,6 +629,21 @@ fn exporter_receives_the_resolved_scene() {
     p.scene = Some(scene(2350));
     let rep = run(&p, out.path(), 2);
     assert_eq!(statuses(&rep.manifest), st(&[("m", Cached), ("testexp", Ran)]));
+}
+
+#[test]
+fn one_run_per_output_folder() {
+    let out = tempfile::tempdir().unwrap();
+    let lock = out.path().join(".msml-lock");
+    std::fs::write(&lock, std::process::id().to_string()).unwrap();
+    let err = run_plan(&chain("A", "D"), &RunOptions::new(out.path()), &QuietObserver).unwrap_err();
+    assert!(matches!(err, crate::exec::ExecError::Busy { pid, .. } if pid == std::process::id()), "{err}");
+    assert!(!out.path().join("manifest.json").exists());
+    // A lock left by a process that no longer exists is taken over, and released after the run.
+    std::fs::write(&lock, "4000000000").unwrap();
+    let rep = run_plan(&chain("A", "D"), &RunOptions::new(out.path()), &QuietObserver).unwrap();
+    assert_eq!(rep.exit_code(), 0);
+    assert!(!lock.exists());
 }
 
 #[test]

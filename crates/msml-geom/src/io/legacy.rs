@@ -1,8 +1,9 @@
 //! Legacy VTK `.vtk` files: ascii and binary (big-endian), `POLYDATA`, `UNSTRUCTURED_GRID` and
 //! `STRUCTURED_POINTS`, with `SCALARS`, `VECTORS`, `NORMALS`, `TENSORS`, `COLOR_SCALARS`, `TEXTURE_COORDINATES`
 //! and `FIELD` attribute data. Reads both the classic cell layout (`CELLS n size` with counts, versions ≤ 4.2)
-//! and the 5.1 layout (`OFFSETS`/`CONNECTIVITY`). Writes version 5.1 (VTK 9's own default) with explicitly sized
-//! `vtktype*` integer names, which VTK ≥ 9 and meshio both read without platform-dependent `long`.
+//! and the 5.1 layout (`OFFSETS`/`CONNECTIVITY`). Writes version 4.2 with the classic type names, the one
+//! combination that both VTK's reader and meshio read for every scalar type (VTK 9.7 rejects `vtktypeint32` in
+//! attribute data, meshio's 5.1 reader rejects `unsigned_char`, `short` …). Connectivity must fit Int32.
 
 use std::path::Path;
 
@@ -133,16 +134,18 @@ fn legacy_type(s: &str) -> Option<ScalarType> {
     })
 }
 
+/// Type names understood by both VTK's legacy reader and meshio's 4.2 reader. `long` is 64-bit on the LP64
+/// platforms msml runs on (VTK's own `vtktypeint64` is not understood by meshio in 4.2 files).
 fn legacy_name(t: ScalarType) -> &'static str {
     match t {
-        ScalarType::Int8 => "vtktypeint8",
-        ScalarType::UInt8 => "vtktypeuint8",
-        ScalarType::Int16 => "vtktypeint16",
-        ScalarType::UInt16 => "vtktypeuint16",
-        ScalarType::Int32 => "vtktypeint32",
-        ScalarType::UInt32 => "vtktypeuint32",
-        ScalarType::Int64 => "vtktypeint64",
-        ScalarType::UInt64 => "vtktypeuint64",
+        ScalarType::Int8 => "char",
+        ScalarType::UInt8 => "unsigned_char",
+        ScalarType::Int16 => "short",
+        ScalarType::UInt16 => "unsigned_short",
+        ScalarType::Int32 => "int",
+        ScalarType::UInt32 => "unsigned_int",
+        ScalarType::Int64 => "long",
+        ScalarType::UInt64 => "unsigned_long",
         ScalarType::Float32 => "float",
         ScalarType::Float64 => "double",
     }
@@ -495,7 +498,7 @@ pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
                     *s = lx.float("SPACING")?;
                 }
             }
-            o => return Err(lx.err(format!("unexpected keyword '{}'", &o[..o.len().min(40)]))),
+            o => return Err(lx.err(format!("unexpected keyword '{}'", o.chars().take(40).collect::<String>()))),
         }
     }
     match kind.as_str() {
@@ -653,46 +656,61 @@ impl Out {
             }
         }
     }
+    /// Classic layout: `KW ncells size` then per cell `n id_1 … id_n` (Int32).
     fn cells(&mut self, kw: &str, offsets: &[usize], conn: &[u32]) {
         let offs: Vec<usize> = if offsets.is_empty() { vec![0] } else { offsets.to_vec() };
-        self.text(&format!("{kw} {} {}\n", offs.len(), conn.len()));
-        self.text("OFFSETS vtktypeint64\n");
-        self.values(&ArrayValues::Int64(offs.iter().map(|&o| o as i64).collect()), 9);
-        self.text("CONNECTIVITY vtktypeint64\n");
-        self.values(&ArrayValues::Int64(conn.iter().map(|&c| c as i64).collect()), 9);
+        let ncells = offs.len() - 1;
+        let mut v = Vec::with_capacity(ncells + conn.len());
+        for w in offs.windows(2) {
+            v.push((w[1] - w[0]) as i32);
+            v.extend(conn[w[0]..w[1]].iter().map(|&c| c as i32));
+        }
+        self.text(&format!("{kw} {ncells} {}\n", v.len()));
+        if self.binary {
+            self.values(&ArrayValues::Int32(v), 1);
+        } else {
+            let mut line = String::new();
+            for w in offs.windows(2) {
+                line.clear();
+                line.push_str(&(w[1] - w[0]).to_string());
+                for &c in &conn[w[0]..w[1]] {
+                    line.push(' ');
+                    line.push_str(&c.to_string());
+                }
+                line.push('\n');
+                self.text(&line);
+            }
+        }
     }
     fn attributes(&mut self, kw: &str, n: usize, a: &Attributes) {
         if a.arrays.is_empty() {
             return;
         }
         self.text(&format!("{kw} {n}\n"));
-        // Arrays keep their order: 1–4 components as SCALARS, runs of wider arrays as one FIELD block each.
-        let mut i = 0;
-        while i < a.arrays.len() {
-            let arr = &a.arrays[i];
-            if arr.components <= 4 {
+        // The first array (1–4 components) is the active SCALARS; all others go into one FIELD block, in order.
+        // VTK's reader keeps only the first SCALARS/VECTORS unless told otherwise, but always reads FIELD arrays.
+        let mut rest = &a.arrays[..];
+        if let Some(first) = a.arrays.first().filter(|x| x.components <= 4) {
+            self.text(&format!(
+                "SCALARS {} {} {}\nLOOKUP_TABLE default\n",
+                encode_name(&first.name),
+                legacy_name(first.values.scalar_type()),
+                first.components
+            ));
+            self.values(&first.values, first.components.max(6));
+            rest = &a.arrays[1..];
+        }
+        if !rest.is_empty() {
+            self.text(&format!("FIELD FieldData {}\n", rest.len()));
+            for arr in rest {
                 self.text(&format!(
-                    "SCALARS {} {} {}\nLOOKUP_TABLE default\n",
+                    "{} {} {} {}\n",
                     encode_name(&arr.name),
-                    legacy_name(arr.values.scalar_type()),
-                    arr.components
+                    arr.components,
+                    arr.tuples(),
+                    legacy_name(arr.values.scalar_type())
                 ));
                 self.values(&arr.values, arr.components.max(6));
-                i += 1;
-            } else {
-                let run = a.arrays[i..].iter().take_while(|x| x.components > 4).count();
-                self.text(&format!("FIELD FieldData {run}\n"));
-                for arr in &a.arrays[i..i + run] {
-                    self.text(&format!(
-                        "{} {} {} {}\n",
-                        encode_name(&arr.name),
-                        arr.components,
-                        arr.tuples(),
-                        legacy_name(arr.values.scalar_type())
-                    ));
-                    self.values(&arr.values, arr.components);
-                }
-                i += run;
             }
         }
     }
@@ -708,7 +726,7 @@ fn points_values(p: &[P3], ct: CoordType) -> ArrayValues {
 fn header(d: &str, opts: &WriteOptions) -> Out {
     let binary = opts.encoding != Encoding::Ascii;
     let mut o = Out { b: Vec::new(), binary };
-    o.text("# vtk DataFile Version 5.1\nmsml\n");
+    o.text("# vtk DataFile Version 4.2\nmsml\n");
     o.text(if binary { "BINARY\n" } else { "ASCII\n" });
     o.text(&format!("DATASET {d}\n"));
     o

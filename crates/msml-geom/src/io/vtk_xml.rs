@@ -711,6 +711,21 @@ fn xml_escape(s: &str) -> String {
     o
 }
 
+/// Base64 text of a binary block as VTK writes it: uncompressed data is one stream of header and data
+/// (`vtkXMLDataParser` reads it that way and mis-decodes a separately padded header), compressed data has
+/// the compression header and the blocks as two streams.
+fn b64_block(b: &binary::Block, compressed: bool) -> String {
+    if compressed {
+        let mut t = B64.encode(&b.header);
+        t.push_str(&B64.encode(&b.payload));
+        t
+    } else {
+        let mut all = b.header.clone();
+        all.extend_from_slice(&b.payload);
+        B64.encode(&all)
+    }
+}
+
 struct XmlOut<'o> {
     out: Vec<u8>,
     appended: Vec<u8>,
@@ -760,8 +775,7 @@ impl XmlOut<'_> {
                     self.zlib(),
                     self.opts.block_size,
                 );
-                let mut t = B64.encode(&b.header);
-                t.push_str(&B64.encode(&b.payload));
+                let t = b64_block(&b, self.zlib().is_some());
                 self.line(indent + 1, &t);
                 self.line(indent, "</DataArray>");
             }
@@ -778,8 +792,7 @@ impl XmlOut<'_> {
                     self.appended.extend_from_slice(&b.header);
                     self.appended.extend_from_slice(&b.payload);
                 } else {
-                    let mut t = B64.encode(&b.header);
-                    t.push_str(&B64.encode(&b.payload));
+                    let t = b64_block(&b, self.zlib().is_some());
                     self.appended.extend_from_slice(t.as_bytes());
                 }
             }

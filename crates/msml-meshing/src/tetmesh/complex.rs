@@ -26,7 +26,12 @@ pub struct Complex<'a> {
 
 impl<'a> Complex<'a> {
     /// Wrap a triangulation.
-    pub fn new(pts: &'a [[f64; 3]], tets: Vec<[u32; 4]>, nbr: Vec<[u32; 4]>, kept: Vec<bool>) -> Self {
+    pub fn new(
+        pts: &'a [[f64; 3]],
+        tets: Vec<[u32; 4]>,
+        nbr: Vec<[u32; 4]>,
+        kept: Vec<bool>,
+    ) -> Self {
         let n = pts.len();
         let mut start = vec![0u32; n + 1];
         for t in &tets {
@@ -45,7 +50,14 @@ impl<'a> Complex<'a> {
                 fill[v as usize] += 1;
             }
         }
-        Complex { pts, tets, nbr, kept, v_start: start, v_tets: vt }
+        Complex {
+            pts,
+            tets,
+            nbr,
+            kept,
+            v_start: start,
+            v_tets: vt,
+        }
     }
 
     /// Tets incident to vertex `v`.
@@ -145,7 +157,10 @@ impl<'a> Complex<'a> {
 
     /// Vertices used by kept tets whose neighbourhood is not manifold (sorted).
     pub fn bad_vertices(&self) -> Vec<u32> {
-        (0..self.pts.len() as u32).into_par_iter().filter(|&v| !self.vertex_ok(v)).collect()
+        (0..self.pts.len() as u32)
+            .into_par_iter()
+            .filter(|&v| !self.vertex_ok(v))
+            .collect()
     }
 
     fn bad_count(&self, vs: &[u32]) -> usize {
@@ -155,7 +170,11 @@ impl<'a> Complex<'a> {
     /// Greedy local repair of non-manifold vertices: at each bad vertex try removing a kept boundary tet or
     /// adding an adjacent outside tet (the most ambiguous first, by `score`, lower = try first) and keep the
     /// change when it reduces the number of bad vertices among the tet's corners. Returns the bad vertices left.
-    pub fn repair_manifold(&mut self, score: &(dyn Fn(u32) -> f64 + Sync), passes: usize) -> Vec<u32> {
+    pub fn repair_manifold(
+        &mut self,
+        score: &(dyn Fn(u32) -> f64 + Sync),
+        passes: usize,
+    ) -> Vec<u32> {
         let mut bad = self.bad_vertices();
         for _ in 0..passes {
             if bad.is_empty() {
@@ -202,9 +221,14 @@ impl<'a> Complex<'a> {
     /// Remove kept boundary tets whose smallest dihedral angle is below `min_deg`, as long as the boundary stays
     /// manifold around their corners; newly exposed slivers are peeled too. Returns the number removed.
     pub fn peel_slivers(&mut self, min_deg: f64) -> usize {
-        let q: Vec<f64> = (0..self.tets.len() as u32).into_par_iter().map(|t| min_dihedral_deg(&self.coords(t))).collect();
+        let q: Vec<f64> = (0..self.tets.len() as u32)
+            .into_par_iter()
+            .map(|t| min_dihedral_deg(&self.coords(t)))
+            .collect();
         let mut queue: std::collections::VecDeque<u32> = (0..self.tets.len() as u32)
-            .filter(|&t| self.kept[t as usize] && q[t as usize] < min_deg && self.boundary_faces(t) > 0)
+            .filter(|&t| {
+                self.kept[t as usize] && q[t as usize] < min_deg && self.boundary_faces(t) > 0
+            })
             .collect();
         let mut removed = 0;
         while let Some(t) = queue.pop_front() {
@@ -236,4 +260,196 @@ impl<'a> Complex<'a> {
             .filter(|&t| self.kept[t as usize] && min_dihedral_deg(&self.coords(t)) < min_deg)
             .collect()
     }
+}
+
+/// Sliver removal by local topological flips inside the kept set (the union of the tets, hence the boundary and
+/// the conformity, is unchanged): a 2-3 flip replaces a sliver and a face neighbour by three tets around the
+/// edge joining their apexes; a 3-2 flip replaces the three tets around an interior edge of a sliver by two.
+/// A flip is applied only when every new tet is strictly positive (exact predicates) and the smallest dihedral
+/// angle strictly improves. Returns the number of flips.
+pub fn flip_slivers(
+    pts: &[[f64; 3]],
+    tets: &mut Vec<[u32; 4]>,
+    min_deg: f64,
+    passes: usize,
+) -> usize {
+    use super::predicates::orient3d;
+    use std::collections::HashMap;
+    let p = |v: u32| &pts[v as usize];
+    let q = |t: &[u32; 4]| min_dihedral_deg(&t.map(|v| pts[v as usize]));
+    let positive = |t: [u32; 4]| -> Option<[u32; 4]> {
+        let o = orient3d(p(t[0]), p(t[1]), p(t[2]), p(t[3]));
+        if o > 0.0 {
+            Some(t)
+        } else if o < 0.0 {
+            Some([t[1], t[0], t[2], t[3]])
+        } else {
+            None
+        }
+    };
+    // Does segment de cross the interior of triangle abc?
+    let crosses = |d: u32, e: u32, a: u32, b: u32, c: u32| {
+        let s1 = orient3d(p(d), p(e), p(a), p(b));
+        let s2 = orient3d(p(d), p(e), p(b), p(c));
+        let s3 = orient3d(p(d), p(e), p(c), p(a));
+        (s1 > 0.0 && s2 > 0.0 && s3 > 0.0) || (s1 < 0.0 && s2 < 0.0 && s3 < 0.0)
+    };
+    let mut total = 0;
+    for _ in 0..passes {
+        let mut face_map: HashMap<
+            [u32; 3],
+            Vec<u32>,
+            std::hash::BuildHasherDefault<super::sampling::CellHasher>,
+        > = HashMap::default();
+        let mut edge_map: HashMap<
+            [u32; 2],
+            Vec<u32>,
+            std::hash::BuildHasherDefault<super::sampling::CellHasher>,
+        > = HashMap::default();
+        for (i, t) in tets.iter().enumerate() {
+            for k in 0..4 {
+                let mut f = [t[(k + 1) % 4], t[(k + 2) % 4], t[(k + 3) % 4]];
+                f.sort_unstable();
+                face_map.entry(f).or_default().push(i as u32);
+            }
+            for a in 0..4 {
+                for b in a + 1..4 {
+                    let e = [t[a].min(t[b]), t[a].max(t[b])];
+                    edge_map.entry(e).or_default().push(i as u32);
+                }
+            }
+        }
+        let slivers: Vec<u32> = (0..tets.len() as u32)
+            .filter(|&t| q(&tets[t as usize]) < min_deg)
+            .collect();
+        if slivers.is_empty() {
+            break;
+        }
+        let mut touched = vec![false; tets.len()];
+        let mut removed: Vec<u32> = Vec::new();
+        let mut added: Vec<[u32; 4]> = Vec::new();
+        for &s in &slivers {
+            if touched[s as usize] {
+                continue;
+            }
+            let ts = tets[s as usize];
+            let old_q = q(&ts);
+            let mut best: Option<(f64, Vec<u32>, Vec<[u32; 4]>)> = None;
+            // 2-3 flips with each face neighbour.
+            for k in 0..4 {
+                let mut f = [ts[(k + 1) % 4], ts[(k + 2) % 4], ts[(k + 3) % 4]];
+                f.sort_unstable();
+                let Some(owners) = face_map.get(&f) else {
+                    continue;
+                };
+                let Some(&u) = owners.iter().find(|&&u| u != s) else {
+                    continue;
+                };
+                if touched[u as usize] {
+                    continue;
+                }
+                let tu = tets[u as usize];
+                let d = ts[k];
+                let e = *tu.iter().find(|v| !f.contains(v)).expect("apex");
+                if !crosses(d, e, f[0], f[1], f[2]) {
+                    continue;
+                }
+                let new: Option<Vec<[u32; 4]>> =
+                    [[f[0], f[1], d, e], [f[1], f[2], d, e], [f[2], f[0], d, e]]
+                        .into_iter()
+                        .map(positive)
+                        .collect();
+                let Some(new) = new else { continue };
+                let nq = new.iter().map(|t| q(t)).fold(f64::INFINITY, f64::min);
+                let oq = old_q.min(q(&tu));
+                if nq > oq && best.as_ref().is_none_or(|b| nq > b.0) {
+                    best = Some((nq, vec![s, u], new));
+                }
+            }
+            // 3-2 flips around each edge of the sliver with exactly three tets in a closed ring.
+            for a in 0..4 {
+                for b in a + 1..4 {
+                    let e = [ts[a].min(ts[b]), ts[a].max(ts[b])];
+                    let Some(star) = edge_map.get(&e) else {
+                        continue;
+                    };
+                    if star.len() != 3 || star.iter().any(|&t| touched[t as usize]) {
+                        continue;
+                    }
+                    let mut ring: Vec<u32> = star
+                        .iter()
+                        .flat_map(|&t| tets[t as usize])
+                        .filter(|v| !e.contains(v))
+                        .collect();
+                    ring.sort_unstable();
+                    ring.dedup();
+                    if ring.len() != 3 || !crosses(e[0], e[1], ring[0], ring[1], ring[2]) {
+                        continue;
+                    }
+                    let new: Option<Vec<[u32; 4]>> = [
+                        [ring[0], ring[1], ring[2], e[0]],
+                        [ring[0], ring[1], ring[2], e[1]],
+                    ]
+                    .into_iter()
+                    .map(positive)
+                    .collect();
+                    let Some(new) = new else { continue };
+                    let nq = new.iter().map(|t| q(t)).fold(f64::INFINITY, f64::min);
+                    let oq = star
+                        .iter()
+                        .map(|&t| q(&tets[t as usize]))
+                        .fold(f64::INFINITY, f64::min);
+                    if nq > oq && best.as_ref().is_none_or(|b| nq > b.0) {
+                        best = Some((nq, star.clone(), new));
+                    }
+                }
+            }
+            if let Some((_, old, new)) = best {
+                // Touch the old tets and their face neighbours so this pass's adjacency stays valid.
+                for &t in &old {
+                    touched[t as usize] = true;
+                    let tv = tets[t as usize];
+                    for k in 0..4 {
+                        let mut f = [tv[(k + 1) % 4], tv[(k + 2) % 4], tv[(k + 3) % 4]];
+                        f.sort_unstable();
+                        if let Some(o) = face_map.get(&f) {
+                            for &x in o {
+                                touched[x as usize] = true;
+                            }
+                        }
+                    }
+                    for a in 0..4 {
+                        for b in a + 1..4 {
+                            let e = [tv[a].min(tv[b]), tv[a].max(tv[b])];
+                            if let Some(o) = edge_map.get(&e) {
+                                for &x in o {
+                                    touched[x as usize] = true;
+                                }
+                            }
+                        }
+                    }
+                }
+                removed.extend_from_slice(&old);
+                added.extend(new);
+                total += 1;
+            }
+        }
+        if removed.is_empty() {
+            break;
+        }
+        removed.sort_unstable();
+        let mut keep = vec![true; tets.len()];
+        for &r in &removed {
+            keep[r as usize] = false;
+        }
+        let mut next: Vec<[u32; 4]> = tets
+            .iter()
+            .zip(&keep)
+            .filter(|(_, k)| **k)
+            .map(|(t, _)| *t)
+            .collect();
+        next.extend(added);
+        *tets = next;
+    }
+    total
 }

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use super::complex::{Complex, FACES};
 use super::delaunay::Delaunay;
 use super::quality::{dihedral_angles, radius_edge_ratio, tet_volume};
-use super::sampling::{Candidates, PointGrid};
+use super::sampling::PointGrid;
 use super::surface::{cross, norm, sub, ClosedSurface, InsideOracle};
 
 /// Why meshing failed. Codes are stable (`E4xx`).
@@ -87,7 +87,13 @@ pub struct MeshingParams {
 
 impl MeshingParams {
     /// CGAL-style criteria; the other fields take their defaults.
-    pub fn cgal(facet_angle: f64, facet_size: f64, facet_distance: f64, cell_radius_edge_ratio: f64, cell_size: f64) -> Self {
+    pub fn cgal(
+        facet_angle: f64,
+        facet_size: f64,
+        facet_distance: f64,
+        cell_radius_edge_ratio: f64,
+        cell_size: f64,
+    ) -> Self {
         MeshingParams {
             facet_angle,
             facet_size,
@@ -95,7 +101,7 @@ impl MeshingParams {
             cell_radius_edge_ratio,
             cell_size,
             sliver_angle: 6.0,
-            sliver_rounds: 12,
+            sliver_rounds: 40,
             check_self_intersections: true,
             preserve_features: false,
             odt: false,
@@ -112,24 +118,46 @@ impl MeshingParams {
 
     /// Check the ranges (CGAL only asserted them in debug builds).
     pub fn validate(&self) -> Result<(), MeshingError> {
-        let bad = |name, value, reason| Err(MeshingError::InvalidParameter { name, value, reason });
+        let bad = |name, value, reason| {
+            Err(MeshingError::InvalidParameter {
+                name,
+                value,
+                reason,
+            })
+        };
         if !(self.facet_angle > 0.0 && self.facet_angle <= 30.0) {
-            return bad("facetAngle", self.facet_angle, "must be in (0, 30] degrees (CGAL's termination bound)");
+            return bad(
+                "facetAngle",
+                self.facet_angle,
+                "must be in (0, 30] degrees (CGAL's termination bound)",
+            );
         }
         if !(self.facet_size > 0.0 && self.facet_size.is_finite()) {
             return bad("facetSize", self.facet_size, "must be a finite length > 0");
         }
         if !(self.facet_distance > 0.0 && self.facet_distance.is_finite()) {
-            return bad("facetDistance", self.facet_distance, "must be a finite length > 0");
+            return bad(
+                "facetDistance",
+                self.facet_distance,
+                "must be a finite length > 0",
+            );
         }
         if !(self.cell_radius_edge_ratio >= 2.0 && self.cell_radius_edge_ratio.is_finite()) {
-            return bad("cellRadiusEdgeRatio", self.cell_radius_edge_ratio, "must be >= 2 (CGAL's termination guarantee)");
+            return bad(
+                "cellRadiusEdgeRatio",
+                self.cell_radius_edge_ratio,
+                "must be >= 2 (CGAL's termination guarantee)",
+            );
         }
         if !(self.cell_size > 0.0 && self.cell_size.is_finite()) {
             return bad("cellSize", self.cell_size, "must be a finite length > 0");
         }
         if !(self.sliver_angle >= 0.0 && self.sliver_angle < 30.0) {
-            return bad("sliverAngle", self.sliver_angle, "must be in [0, 30) degrees");
+            return bad(
+                "sliverAngle",
+                self.sliver_angle,
+                "must be in [0, 30) degrees",
+            );
         }
         Ok(())
     }
@@ -259,18 +287,29 @@ fn trace(t0: &std::time::Instant, what: std::fmt::Arguments<'_>) {
 struct Attempt {
     pts: Vec<[f64; 3]>,
     tets: Vec<[u32; 4]>,
-    bad_vertices: usize,
+    bad_vertices: Vec<u32>,
     slivers: usize,
     min_dihedral: f64,
 }
 
 /// Mesh the volume enclosed by a closed, outward-oriented triangle surface.
-pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetMesh, MeshQualityReport), MeshingError> {
+pub fn mesh_volume(
+    surface: &TriSurface,
+    params: &MeshingParams,
+) -> Result<(TetMesh, MeshQualityReport), MeshingError> {
     params.validate()?;
     let t0 = std::time::Instant::now();
     let pts_in: Vec<[f64; 3]> = surface.points.iter().map(|p| [p.x, p.y, p.z]).collect();
     let input = ClosedSurface::new(&pts_in, &surface.triangles, params.check_self_intersections)?;
-    trace(&t0, format_args!("validated input: {} triangles, volume {:.3}, area {:.3}", input.tris.len(), input.volume, input.area));
+    trace(
+        &t0,
+        format_args!(
+            "validated input: {} triangles, volume {:.3}, area {:.3}",
+            input.tris.len(),
+            input.volume,
+            input.area
+        ),
+    );
     let spacing = SPACING_PER_FACET_SIZE * params.facet_size;
     let inside = InsideOracle::new(&input.pts, &input.tris, input.mean_edge.max(spacing / 8.0));
     let locator = SurfaceLocator::new(surface).map_err(|e| MeshingError::Failed(e.to_string()))?;
@@ -286,75 +325,181 @@ pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetM
     trace(&t0, format_args!("{} interior points", lattice.len()));
     let cand_grid = PointGrid::new(&cand.pts, spacing);
 
-    let dist_to_input = |p: &[f64; 3]| locator.closest_point(&P3::new(p[0], p[1], p[2])).dist2.sqrt();
-    // Greedy stochastic search: every round perturbs the vertices of the best attempt's slivers (a different,
-    // hash-chosen vertex and target each round) and keeps the result only if it is better.
-    let mut best_state = (samples0.clone(), lattice.clone());
-    let mut best: Option<(Vec<[u32; 4]>, Attempt)> = None;
+    let dist_to_input = |p: &[f64; 3]| {
+        locator
+            .closest_point(&P3::new(p[0], p[1], p[2]))
+            .dist2
+            .sqrt()
+    };
+    // Local stochastic search: every round moves one vertex of each sliver (and every non-manifold vertex) of
+    // the last attempt — a hash-chosen vertex and target per round — re-triangulates, and keeps a move only where
+    // the new triangulation has no sliver or non-manifold vertex near it; other moves are reverted. The best
+    // evaluated attempt is the result.
+    let mut state = (samples0.clone(), lattice.clone());
+    let mut best: Option<Attempt> = None;
+    let mut problems: Vec<u32> = Vec::new();
     let mut rounds = 0;
+    let ns = samples0.len() as u32;
+    let pos = |st: &(Vec<u32>, Vec<[f64; 3]>), v: u32| -> [f64; 3] {
+        if v < ns {
+            cand.pts[st.0[v as usize] as usize]
+        } else {
+            st.1[(v - ns) as usize]
+        }
+    };
+    let mut persistent = vec![0u32; samples0.len() + lattice.len()];
+    let sample_grid = PointGrid::new(
+        &samples0
+            .iter()
+            .map(|&i| cand.pts[i as usize])
+            .collect::<Vec<_>>(),
+        spacing,
+    );
     for round in 0..=params.sliver_rounds {
         rounds = round;
-        let (mut samples, mut interior) = best_state.clone();
-        if let Some((sliver_tets, _)) = &best {
-            let ns = samples.len() as u32;
-            let mut moved = vec![false; samples.len() + interior.len()];
-            for tet in sliver_tets {
-                let Some(&v) = tet.iter().filter(|&&v| !moved[v as usize]).min_by_key(|&&v| (sampling_rank(v, round), v))
-                else {
-                    continue;
-                };
-                moved[v as usize] = true;
-                if v < ns {
-                    if let Some(c) = super::sampling::perturbed_candidate(&cand, &cand_grid, samples[v as usize], round) {
-                        samples[v as usize] = c;
-                    }
+        let mut next = state.clone();
+        let mut moves: Vec<u32> = Vec::new();
+        let late = round > params.sliver_rounds / 2;
+        for &v in &problems {
+            if v < ns {
+                // Late rounds drop stubborn surface samples (made a duplicate of their nearest sample, which the
+                // Delaunay step skips); earlier rounds move them to another candidate on the input.
+                let c = if late && persistent[v as usize] >= 3 {
+                    let p = pos(&state, v);
+                    let mut best_u: Option<(f64, u32)> = None;
+                    sample_grid.for_each_near(&p, spacing, |u| {
+                        if u != v {
+                            let d = norm(&sub(&pos(&state, u), &p));
+                            if d > 0.0 && best_u.is_none_or(|b| (d, u) < b) {
+                                best_u = Some((d, u));
+                            }
+                        }
+                    });
+                    best_u.map(|(_, u)| state.0[u as usize])
                 } else {
-                    let i = (v - ns) as usize;
-                    let j = super::sampling::jitter(i as u32, round, h, 0.15);
-                    interior[i] = [lattice[i][0] + j[0], lattice[i][1] + j[1], lattice[i][2] + j[2]];
+                    super::sampling::perturbed_candidate(
+                        &cand,
+                        &cand_grid,
+                        state.0[v as usize],
+                        round,
+                    )
+                };
+                if let Some(c) = c {
+                    next.0[v as usize] = c;
+                    moves.push(v);
                 }
+            } else {
+                let i = (v - ns) as usize;
+                let j = super::sampling::jitter(i as u32, round, h, 0.15);
+                next.1[i] = [
+                    lattice[i][0] + j[0],
+                    lattice[i][1] + j[1],
+                    lattice[i][2] + j[2],
+                ];
+                moves.push(v);
             }
         }
-        let mut pts: Vec<[f64; 3]> = samples.iter().map(|&i| cand.pts[i as usize]).collect();
-        pts.extend_from_slice(&interior);
-        let (sliver_tets, attempt) = build_attempt(&pts, &inside, &dist_to_input, params.sliver_angle, &t0);
+        let mut pts: Vec<[f64; 3]> = next.0.iter().map(|&i| cand.pts[i as usize]).collect();
+        pts.extend_from_slice(&next.1);
+        let (sliver_tets, attempt) =
+            build_attempt(&pts, &inside, &dist_to_input, params.sliver_angle, &t0);
         trace(
             &t0,
             format_args!(
-                "round {round}: {} tets, {} bad vertices, {} slivers, min dihedral {:.2}",
+                "round {round}: {} tets, {} bad vertices, {} slivers, min dihedral {:.2}, {} moves",
                 attempt.tets.len(),
-                attempt.bad_vertices,
+                attempt.bad_vertices.len(),
                 attempt.slivers,
-                attempt.min_dihedral
+                attempt.min_dihedral,
+                moves.len()
             ),
         );
-        let key = |a: &Attempt| (a.bad_vertices, a.slivers);
+        // Problem vertices of this attempt: one per sliver (hash-chosen) and every non-manifold vertex.
+        let mut new_problems: Vec<u32> = attempt.bad_vertices.clone();
+        let mut flagged = vec![false; pts.len()];
+        for &v in &new_problems {
+            flagged[v as usize] = true;
+        }
+        let mut near = PointGrid::empty(1.5 * spacing);
+        for tet in &sliver_tets {
+            for &v in tet {
+                near.insert(&pts[v as usize], v);
+            }
+            if tet.iter().any(|&v| flagged[v as usize]) {
+                continue;
+            }
+            let v = *tet
+                .iter()
+                .min_by_key(|&&v| (sampling_rank(v, round), v))
+                .expect("four vertices");
+            flagged[v as usize] = true;
+            new_problems.push(v);
+        }
+        for &v in &attempt.bad_vertices {
+            near.insert(&pts[v as usize], v);
+        }
+        // Best: fewest non-manifold vertices, then the largest smallest dihedral angle, then fewest slivers.
         let better = match &best {
             None => true,
-            Some((_, b)) => key(&attempt) < key(b) || (key(&attempt) == key(b) && attempt.min_dihedral > b.min_dihedral),
+            Some(b) => {
+                let (ka, kb) = (attempt.bad_vertices.len(), b.bad_vertices.len());
+                ka < kb
+                    || (ka == kb && attempt.min_dihedral > b.min_dihedral)
+                    || (ka == kb
+                        && attempt.min_dihedral == b.min_dihedral
+                        && attempt.slivers < b.slivers)
+            }
         };
-        let done = attempt.bad_vertices == 0 && attempt.slivers == 0;
-        if better {
-            best = Some((sliver_tets, attempt));
-            best_state = (samples, interior);
+        let done = attempt.bad_vertices.is_empty() && attempt.slivers == 0;
+        // Revert the moves that left a problem within 1.5 spacings.
+        for &v in &moves {
+            let mut dirty = false;
+            for p in [pos(&next, v), pos(&state, v)] {
+                near.for_each_near(&p, 1.5 * spacing, |_| dirty = true);
+            }
+            if dirty {
+                if v < ns {
+                    next.0[v as usize] = state.0[v as usize];
+                } else {
+                    next.1[(v - ns) as usize] = state.1[(v - ns) as usize];
+                }
+            }
         }
+        if better {
+            best = Some(attempt);
+        }
+        new_problems.sort_unstable();
+        let mut is_problem = vec![false; persistent.len()];
+        for &v in &new_problems {
+            is_problem[v as usize] = true;
+        }
+        for (c, p) in persistent.iter_mut().zip(&is_problem) {
+            *c = if *p { *c + 1 } else { 0 };
+        }
+        problems = new_problems;
+        state = next;
         if done {
             break;
         }
     }
-    let (_, best) = best.expect("at least one round");
+    let mut best = best.expect("at least one round");
+    // Flip away the slivers the search left (the kept region, hence boundary and fidelity, is unchanged).
+    let flips = super::complex::flip_slivers(&best.pts, &mut best.tets, params.sliver_angle, 8);
+    trace(&t0, format_args!("{flips} sliver flips"));
     if best.tets.is_empty() {
-        return Err(MeshingError::Failed("no tetrahedron lies inside the surface (is it too small for facetSize?)".into()));
+        return Err(MeshingError::Failed(
+            "no tetrahedron lies inside the surface (is it too small for facetSize?)".into(),
+        ));
     }
     let (mesh, mut report) = finish(&best, &input, &locator, params.sliver_angle)?;
     trace(&t0, format_args!("measured"));
-    report.surface_samples = best_state.0.len();
-    report.interior_points = best_state.1.len();
+    report.surface_samples = samples0.len();
+    report.interior_points = lattice.len();
     report.rounds = rounds;
     if !report.boundary_closed_manifold {
         return Err(MeshingError::Failed(format!(
             "the boundary of the kept tets is not a closed 2-manifold ({} non-manifold vertices remain); try a smaller facetSize",
-            best.bad_vertices
+            best.bad_vertices.len()
         )));
     }
     Ok((mesh, report))
@@ -386,7 +531,12 @@ fn build_attempt(
         }
         c
     };
-    let kept: Vec<bool> = dt.tets.par_iter().with_min_len(512).map(|t| inside.inside(&centroid(t))).collect();
+    let kept: Vec<bool> = dt
+        .tets
+        .par_iter()
+        .with_min_len(512)
+        .map(|t| inside.inside(&centroid(t)))
+        .collect();
     trace(t0, format_args!("  classified"));
     let mut cx = Complex::new(pts, dt.tets, dt.nbr, kept);
     let tets_ref = cx.tets.clone();
@@ -396,15 +546,38 @@ fn build_attempt(
     cx.peel_slivers(sliver_angle);
     trace(t0, format_args!("  peeled"));
     let bad = cx.repair_manifold(&score, 8);
-    let slivers = cx.slivers(sliver_angle);
-    let sliver_tets: Vec<[u32; 4]> = slivers.iter().map(|&t| cx.tets[t as usize]).collect();
-    let min_dihedral = (0..cx.tets.len() as u32)
-        .into_par_iter()
-        .filter(|&t| cx.kept[t as usize])
-        .map(|t| super::quality::min_dihedral_deg(&cx.coords(t)))
-        .reduce(|| f64::INFINITY, f64::min);
-    let tets: Vec<[u32; 4]> = cx.tets.iter().zip(&cx.kept).filter(|(_, k)| **k).map(|(t, _)| *t).collect();
-    (sliver_tets, Attempt { pts: pts.to_vec(), tets, bad_vertices: bad.len(), slivers: slivers.len(), min_dihedral })
+    let mut tets: Vec<[u32; 4]> = cx
+        .tets
+        .iter()
+        .zip(&cx.kept)
+        .filter(|(_, k)| **k)
+        .map(|(t, _)| *t)
+        .collect();
+    let flips = super::complex::flip_slivers(pts, &mut tets, sliver_angle, 4);
+    let quality: Vec<f64> = tets
+        .par_iter()
+        .with_min_len(512)
+        .map(|t| super::quality::min_dihedral_deg(&t.map(|v| pts[v as usize])))
+        .collect();
+    let sliver_tets: Vec<[u32; 4]> = tets
+        .iter()
+        .zip(&quality)
+        .filter(|(_, &q)| q < sliver_angle)
+        .map(|(t, _)| *t)
+        .collect();
+    let min_dihedral = quality.iter().copied().fold(f64::INFINITY, f64::min);
+    trace(t0, format_args!("  {flips} flips"));
+    let slivers = sliver_tets.clone();
+    (
+        sliver_tets,
+        Attempt {
+            pts: pts.to_vec(),
+            tets,
+            bad_vertices: bad,
+            slivers: slivers.len(),
+            min_dihedral,
+        },
+    )
 }
 
 /// Compact the kept tets into a [`TetMesh`] and measure it.
@@ -424,13 +597,19 @@ fn finish(
             }
         }
     }
-    let tets: Vec<[u32; 4]> = a.tets.iter().map(|t| t.map(|v| new_id[v as usize])).collect();
+    let tets: Vec<[u32; 4]> = a
+        .tets
+        .iter()
+        .map(|t| t.map(|v| new_id[v as usize]))
+        .collect();
     let report = measure(&points, &tets, input, locator, sliver_angle);
     let mesh = TetMesh {
         points: points.iter().map(|p| P3::new(p[0], p[1], p[2])).collect(),
         tets,
         point_data: Default::default(),
-        cell_data: msml_geom::Attributes { arrays: vec![DataArray::int32("Materials", vec![1; a.tets.len()])] },
+        cell_data: msml_geom::Attributes {
+            arrays: vec![DataArray::int32("Materials", vec![1; a.tets.len()])],
+        },
         coord_type: msml_geom::CoordType::Float64,
     };
     Ok((mesh, report))
@@ -479,13 +658,20 @@ fn measure(
             (dihedral_angles(&p), radius_edge_ratio(&p), tet_volume(&p))
         })
         .collect();
-    let mut dihedrals: Vec<f64> = per_tet.iter().flat_map(|x| x.0).map(f64::to_degrees).collect();
+    let mut dihedrals: Vec<f64> = per_tet
+        .iter()
+        .flat_map(|x| x.0)
+        .map(f64::to_degrees)
+        .collect();
     dihedrals.par_sort_unstable_by(f64::total_cmp);
     let mut ratios: Vec<f64> = per_tet.iter().map(|x| x.1).collect();
     ratios.par_sort_unstable_by(f64::total_cmp);
     let volume: f64 = per_tet.iter().map(|x| x.2).sum();
     let min_tet_volume = per_tet.iter().map(|x| x.2).fold(f64::INFINITY, f64::min);
-    let slivers_left = per_tet.iter().filter(|x| x.0.iter().any(|a| a.to_degrees() < sliver_angle)).count();
+    let slivers_left = per_tet
+        .iter()
+        .filter(|x| x.0.iter().any(|a| a.to_degrees() < sliver_angle))
+        .count();
     let faces = boundary_faces(tets);
     let mut area = 0.0;
     let mut min_facet_angle = f64::INFINITY;
@@ -501,9 +687,15 @@ fn measure(
     }
     // Closed 2-manifold: every boundary edge in exactly two facets, one in each direction, and every boundary
     // vertex link a single cycle (checked through the edge fan count: #facets at v == #distinct edges at v).
-    let mut half: Vec<(u32, u32)> = faces.iter().flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])]).collect();
+    let mut half: Vec<(u32, u32)> = faces
+        .iter()
+        .flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])])
+        .collect();
     half.par_sort_unstable();
-    let edges_ok = half.windows(2).all(|w| w[0] != w[1]) && half.iter().all(|&(a, b)| half.binary_search(&(b, a)).is_ok());
+    let edges_ok = half.windows(2).all(|w| w[0] != w[1])
+        && half
+            .iter()
+            .all(|&(a, b)| half.binary_search(&(b, a)).is_ok());
     let bsurf = TriSurface {
         points: pts.iter().map(|p| P3::new(p[0], p[1], p[2])).collect(),
         triangles: faces.clone(),
@@ -560,7 +752,10 @@ fn measure(
         boundary_faces: faces.len(),
         components: components(tets),
         min_dihedral_deg: dihedrals.first().copied().unwrap_or(f64::NAN),
-        median_dihedral_deg: dihedrals.get(dihedrals.len() / 2).copied().unwrap_or(f64::NAN),
+        median_dihedral_deg: dihedrals
+            .get(dihedrals.len() / 2)
+            .copied()
+            .unwrap_or(f64::NAN),
         max_radius_edge: ratios.last().copied().unwrap_or(f64::NAN),
         median_radius_edge: ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN),
         min_tet_volume,
@@ -609,10 +804,7 @@ pub fn components(tets: &[[u32; 4]]) -> usize {
             }
         }
     }
-    (0..tets.len() as u32).filter(|&i| find(&mut parent, i) == i).count()
-}
-
-#[doc(hidden)]
-pub fn _candidates_len(c: &Candidates) -> usize {
-    c.pts.len()
+    (0..tets.len() as u32)
+        .filter(|&i| find(&mut parent, i) == i)
+        .count()
 }

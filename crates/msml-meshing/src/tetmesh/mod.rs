@@ -24,7 +24,9 @@
 //! 7. **Sliver removal**: peel boundary slivers (smallest dihedral below the threshold) while the boundary
 //!    stays manifold; slivers that cannot be peeled are destroyed by moving one of their vertices — surface
 //!    samples jump to another candidate on the input (so vertices always stay on the input surface), interior
-//!    points jitter — and re-triangulating. The round with the best quality is kept.
+//!    points jitter — and re-triangulating (a local search: a move is kept only where no problem remains near
+//!    it). Every round also applies 2-3 / 3-2 flips inside the kept set, which change neither the boundary nor
+//!    the volume. The round with the best quality (no non-manifold vertex, largest smallest dihedral) is kept.
 //!
 //! Every boundary vertex lies on the input surface, so the boundary is the input's piecewise-linear
 //! interpolant at the sample spacing: the Hausdorff distance is the chord error (≤ `facetDistance` by the
@@ -32,6 +34,11 @@
 //!
 //! Determinism: every "random" choice is a hash of an index; parallel loops are order-preserving maps; no hash
 //! map order reaches an output. The result is byte-identical for any thread count.
+//!
+//! # Licensing
+//! Pure Rust. The only dependency added for the mesher is `robust` (Shewchuk's predicates, MIT OR Apache-2.0),
+//! so the mesher keeps the workspace licence (MIT OR Apache-2.0); no copyleft backend (TetGen/`tritet`, CGAL) is
+//! used or needed.
 //!
 //! # Parameters (CGAL names)
 //! * `facetSize` — target surface sample spacing (CGAL: Delaunay-ball radius). Must be > 0.
@@ -45,13 +52,14 @@
 //!   always on, global optimisers are not implemented (see [`MeshingParams`]).
 
 pub mod complex;
-pub mod mesher;
 pub mod delaunay;
+pub mod mesher;
 pub mod operator;
 pub mod predicates;
 pub mod quality;
 pub mod sampling;
 pub mod surface;
 
-
-pub use mesher::{boundary_faces, components, mesh_volume, MeshQualityReport, MeshingError, MeshingParams};
+pub use mesher::{
+    boundary_faces, components, mesh_volume, MeshQualityReport, MeshingError, MeshingParams,
+};

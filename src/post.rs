@@ -1,0 +1,57 @@
+//! `msml post DIR [--lambda L --mu M] [-o OUT]`: von Mises post-processing of a folder of existing results
+//! (HiFlow3 `.vtu`/`.pvtu` names), outside any workflow. The work is `msml_post::standalone::post_folder`.
+
+use std::path::PathBuf;
+
+use msml_post::stress::Lame;
+
+/// Arguments of `msml post`.
+#[derive(Debug, clap::Args)]
+pub struct PostArgs {
+    /// Folder with the result files (`.pvtu`, else `.vtu`; `_deformedSolution` files are skipped).
+    pub dir: PathBuf,
+    /// Lamé λ [kPa] (with --mu; default: the material in the folder's `.series.json` sidecar).
+    #[arg(long, value_name = "KPA", requires = "mu")]
+    pub lambda: Option<f64>,
+    /// Lamé μ [kPa] (with --lambda).
+    #[arg(long, value_name = "KPA", requires = "lambda")]
+    pub mu: Option<f64>,
+    /// Output folder (default `DIR/post`).
+    #[arg(short = 'o', long = "out", value_name = "OUT")]
+    pub out: Option<PathBuf>,
+}
+
+/// Run `msml post`; returns the process exit code (0 success, 64 usage, 2 failure).
+pub fn main(args: PostArgs) -> i32 {
+    let lame = match (args.lambda, args.mu) {
+        (Some(lambda), Some(mu)) if lambda.is_finite() && mu.is_finite() && mu > 0.0 => Some(Lame { lambda, mu }),
+        (Some(_), Some(_)) => {
+            eprintln!("msml post: --lambda and --mu must be finite numbers with μ > 0");
+            return 64;
+        }
+        _ => None,
+    };
+    let out = args.out.clone().unwrap_or_else(|| args.dir.join("post"));
+    match msml_post::standalone::post_folder(&args.dir, &out, lame) {
+        Ok(r) => {
+            println!("material: λ = {} kPa, μ = {} kPa ({})", r.lame.lambda, r.lame.mu, r.material_source);
+            for s in &r.steps {
+                println!(
+                    "step {:>5}  t = {:<8} max vM {:>10.3} kPa  p95 {:>10.3} kPa  max |u| {:.3} mm  -> {}",
+                    s.step,
+                    s.time,
+                    s.stats.max_von_mises_kpa,
+                    s.stats.p95_von_mises_kpa,
+                    s.stats.max_displacement_mm,
+                    s.output.display()
+                );
+            }
+            println!("{} steps, series {}", r.steps.len(), r.index.display());
+            0
+        }
+        Err(e) => {
+            eprintln!("msml post: {e}");
+            2
+        }
+    }
+}

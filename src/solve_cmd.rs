@@ -1,0 +1,113 @@
+//! `msml solve SCENE.xml`: run the msml elasticity solver on a HiFlow3 scene file (as written by the `hiflow3`
+//! exporter, e.g. after `numParallelProcessesOnCPU="0"`), with its `.inp` mesh and BC data resolved against the
+//! scene's folder. Results go to `OutputPathAndPrefix` (default `SimResults/hf3_elastsim_`): one `.vtu` per
+//! `VisPerXTs` steps and a `.pvd` index with a `.series.json` sidecar (contact area, largest displacement).
+//!
+//! Exit codes: 0 ok, 1 invalid input (scene, BC data, mesh or an unsupported setting; the message names
+//! `file:line:column` where the file has positions), 2 the solve failed (non-convergence, NaN, output error),
+//! 130 interrupted by Ctrl-C.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use msml_hiflow3::solve::{solve_scene_file, SolveHooks};
+
+/// Arguments of `msml solve`.
+#[derive(Debug, clap::Args)]
+pub struct SolveArgs {
+    /// The HiFlow3 scene file (`<namebase>_<object>_hf3.xml`).
+    pub scene: PathBuf,
+    /// Print only errors and the final summary (no progress, no notes).
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// Where progress and notes go: an indicatif bar on a terminal, plain lines otherwise.
+enum Sink {
+    Bar(indicatif::ProgressBar),
+    Lines { last_percent: Mutex<i64> },
+}
+
+impl Sink {
+    fn new(quiet: bool) -> Sink {
+        if !quiet && std::io::stderr().is_terminal() {
+            let style = indicatif::ProgressStyle::with_template("{spinner} step {pos}/{len} [{bar:40}] {percent:>3}% {elapsed:>4} eta {eta:>4} {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                .progress_chars("=> ");
+            Sink::Bar(indicatif::ProgressBar::new(1).with_style(style))
+        } else {
+            Sink::Lines { last_percent: Mutex::new(-1) }
+        }
+    }
+    fn progress(&self, done: usize, total: usize, quiet: bool) {
+        match self {
+            Sink::Bar(b) => {
+                b.set_length(total.max(1) as u64);
+                b.set_position(done as u64);
+            }
+            Sink::Lines { last_percent } => {
+                if quiet {
+                    return;
+                }
+                // One line per 10 % (and the last step), so logs of long runs stay short.
+                let pct = if total == 0 { 100 } else { (100 * done / total) as i64 };
+                let mut last = last_percent.lock().unwrap();
+                if pct / 10 > *last / 10 || (done == total && *last != 100) {
+                    *last = pct;
+                    eprintln!("msml solve: step {done}/{total} ({pct} %)");
+                }
+            }
+        }
+    }
+    fn line(&self, s: &str, quiet: bool) {
+        if quiet && !s.contains("warning") {
+            return;
+        }
+        match self {
+            Sink::Bar(b) => b.println(s),
+            Sink::Lines { .. } => eprintln!("{s}"),
+        }
+    }
+    fn finish(&self) {
+        if let Sink::Bar(b) = self {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// Entry point of `msml solve`; returns the process exit code.
+pub fn main(args: SolveArgs) -> i32 {
+    let cancel = Arc::new(AtomicBool::new(false));
+    crate::run::install_ctrlc(cancel.clone());
+    let sink = Sink::new(args.quiet);
+    let quiet = args.quiet;
+    let t0 = Instant::now();
+    let mut progress = |done: usize, total: usize| sink.progress(done, total, quiet);
+    let mut log = |m: &str| sink.line(m, quiet);
+    let cancelled = || cancel.load(Ordering::SeqCst);
+    let result = solve_scene_file(&args.scene, &mut SolveHooks { progress: &mut progress, log: &mut log, cancelled: &cancelled });
+    sink.finish();
+    match result {
+        Ok(out) => {
+            println!(
+                "msml solve: {} steps in {:.1} s ({} factorisations, {} linear iterations); {} result files, index {}; final contact area {:.1} mm²",
+                out.steps,
+                t0.elapsed().as_secs_f64(),
+                out.factorisations,
+                out.linear_iterations,
+                out.files.len(),
+                out.index.display(),
+                out.final_contact_area
+            );
+            0
+        }
+        Err(e) => {
+            let what = if e.is_invalid_input() { "invalid input" } else { "solve failed" };
+            eprintln!("msml solve: {what}: {e}");
+            e.exit_code()
+        }
+    }
+}
