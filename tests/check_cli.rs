@@ -254,3 +254,23 @@ fn exporters_lists_registrations() {
     let j = json_of(&out);
     assert!(j["exporters"].is_array());
 }
+
+#[test]
+fn graph_of_the_shared_pipeline_shows_converter_and_exporter() {
+    let out = msml(&["graph", PIPELINE]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let dot = String::from_utf8(out.stdout).unwrap();
+    assert!(dot.contains("label=\"converter_1\\nConvertVTKToVTU (VTK → VTU)\""), "{dot}");
+    assert!(dot.contains("shape=doubleoctagon"), "{dot}");
+    // 13 data edges between tasks and input files, 7 scene references into the exporter.
+    assert_eq!(dot.matches(" -> ").count(), 20, "{dot}");
+    let mut child = Command::new("dot")
+        .arg("-Tsvg")
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("`dot` (Graphviz) is needed for this test; apt-get install graphviz");
+    use std::io::Write;
+    child.stdin.take().unwrap().write_all(dot.as_bytes()).unwrap();
+    assert!(child.wait().unwrap().success(), "dot rejected the pipeline graph");
+}

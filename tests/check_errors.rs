@@ -561,6 +561,16 @@ const CASES: &[Case] = &[
         located_in: None,
         also: &[],
     },
+    Case {
+        file: "e063_unsupported_feature.msml.xml",
+        code: "E063",
+        severity: "error",
+        line: 8,
+        column: 35,
+        args: &[],
+        located_in: None,
+        also: &["E062"],
+    },
 ];
 
 fn root() -> PathBuf {

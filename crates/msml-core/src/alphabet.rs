@@ -183,7 +183,7 @@ impl Alphabet {
     }
     /// Operator names, sorted.
     pub fn operator_names(&self) -> Vec<&str> {
-        self.entries.values().filter_map(|e| matches!(e.kind, EntryKind::Operator(_)).then(|| e.name())).collect()
+        self.entries.values().filter(|e| matches!(e.kind, EntryKind::Operator(_))).map(Entry::name).collect()
     }
     /// Element names of a category, sorted.
     pub fn element_names(&self, cat: Option<Category>) -> Vec<&str> {

@@ -324,13 +324,11 @@ impl<'a> Linker<'a> {
         }
         let exporter_name = self.opts.exporter.clone().unwrap_or_else(|| DEFAULT_EXPORTER.to_string());
         let exporter_reg = find_exporter(&exporter_name);
-        if self.opts.exporter.is_some() || file.scene.is_some() {
-            if exporter_reg.is_none() {
-                let names: Vec<&str> = registered_exporters().iter().map(|r| r.name).collect();
-                let span = file.span.clone();
-                self.err("E062", &span, format!("exporter `{exporter_name}` is not available in this build")).help =
-                    Some(format!("registered exporters: {}", list_names(names)));
-            }
+        if (self.opts.exporter.is_some() || file.scene.is_some()) && exporter_reg.is_none() {
+            let names: Vec<&str> = registered_exporters().iter().map(|r| r.name).collect();
+            let span = file.span.clone();
+            self.err("E062", &span, format!("exporter `{exporter_name}` is not available in this build")).help =
+                Some(format!("registered exporters: {}", list_names(names)));
         }
         if file.scene.is_some() {
             let canon = exporter_reg.map(|r| r.name.to_string()).unwrap_or(exporter_name.clone());
@@ -1240,7 +1238,7 @@ impl<'a> Linker<'a> {
                 });
                 continue;
             };
-            let Some(slot) = slot_of(&arg, &format!("`{}` of `<{}>`", arg.name, def.name)) else { continue };
+            let Some(slot) = slot_of(arg, &format!("`{}` of `<{}>`", arg.name, def.name)) else { continue };
             if let Some(b) = self.bind_scene_value(&slot, a, consumer) {
                 params.insert(arg.name.clone(), b);
             }

@@ -33,6 +33,21 @@ fn vm_hwm_mib() -> f64 {
         .unwrap_or(f64::NAN)
 }
 
+/// CPU time (user + system) of this process so far \[s\] (`/proc/self/stat`, clock ticks of 1/100 s).
+fn cpu_seconds() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the command name `(…)`: utime and stime are the 12th and 13th.
+    let rest = s.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| {
+        f.get(i)
+            .and_then(|x| x.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+            / 100.0
+    };
+    tick(11) + tick(12)
+}
+
 /// The labelled `.inp` of the shared CGAL mesh, written by the MVR producer operator.
 fn labelled_inp(dir: &Path) -> PathBuf {
     let reg =
@@ -81,6 +96,12 @@ fn main() {
     if direct {
         scene.solver_name = "Direct".into();
     }
+    if args.iter().any(|a| a == "nochordae") {
+        scene.chordae_pull_strength = 0.0;
+    }
+    if args.iter().any(|a| a == "nocontact") {
+        scene.chance_of_contact = false;
+    }
     if let Some(s) = steps {
         scene.max_time_step_its = s;
     }
@@ -98,6 +119,7 @@ fn main() {
     let mut log = |m: &str| eprintln!("  {m}");
     let cancelled = || false;
     let t1 = Instant::now();
+    let cpu0 = cpu_seconds();
     let out = solve_scene_file(
         &scene_path,
         &mut SolveHooks {
@@ -109,6 +131,8 @@ fn main() {
     .unwrap_or_else(|e| panic!("solve failed: {e}"));
     let total = t1.elapsed().as_secs_f64();
     let hwm = vm_hwm_mib();
+    let cpu = cpu_seconds() - cpu0;
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
 
     println!(
         "P0067 scenario ({} solver, {} steps, contact {})",
@@ -117,7 +141,13 @@ fn main() {
     println!(
         "  labelling (.inp producer)   {t_label:8.2} s, VmHWM before solve {hwm_before:.0} MiB"
     );
-    println!("  solve total                 {total:8.2} s");
+    println!(
+        "  solve total                 {total:8.2} s wall, {cpu:.2} s CPU (load average {})",
+        load.split_whitespace()
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
     println!(
         "  assembly                    {:8.2} s",
         out.assembly_seconds

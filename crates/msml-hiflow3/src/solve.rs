@@ -16,8 +16,9 @@
 //!   (barycentric), constant in time.
 //! * Contact (`chanceOfContact`): two-pass penalty between `ContactMaterial1` and `ContactMaterial2` with
 //!   ε_N = `ContactPenaltyFactor` \[kPa/mm\] and search radius `ContactToleranceThreshold` \[mm\].
-//! * Linear solver: `SolverName` `CG` with `PreconditionerName` (warm-started PCG) or `Direct` (sparse Cholesky,
-//!   factored once and reused while the contact set is unchanged).
+//! * Linear solver: `Direct` and `CG` → sparse Cholesky, factored once and reused while the constraint set is
+//!   unchanged (policy for `CG`: the factorisation meets its 1e-8 tolerance and is far faster than SGS-PCG on
+//!   the MVR systems, docs/hiflow3.md); `PCG` (our extension) → the warm-started PCG with `PreconditionerName`.
 //!
 //! Output every `VisPerXTs` steps (ts = 0 included): `<prefix>_solution_np1_RefLvl0_Tstep.<ts:04>.vtu` with point
 //! arrays `u0,u1,u2` and `displacement`, `LeafletId` (17/18, 0 elsewhere) and cell array `Material Id`, listed in
@@ -453,6 +454,12 @@ pub fn solve(
         // K_eff ≈ 21 K is dominated by the nearly incompressible stiffness (ν = 0.488) and SGS-PCG needs hundreds
         // of iterations per step. `PCG` runs the preconditioned CG literally, warm-started from the last step.
         "CG" => {
+            if scene.preconditioning && Preconditioner::from_hiflow_name(&scene.preconditioner_name).is_none() {
+                return Err(SolveError::Unsupported {
+                    key: "LinearSolver/PreconditionerName".into(),
+                    message: format!("`{}`: use NOPRECOND, JACOBI or SGAUSS_SEIDEL", scene.preconditioner_name),
+                });
+            }
             (hooks.log)(&format!(
                 "LinearSolver/SolverName CG ({}): using the factor-once sparse Cholesky (write PCG to force the iterative solver)",
                 scene.preconditioner_name

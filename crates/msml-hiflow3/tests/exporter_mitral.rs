@@ -264,13 +264,7 @@ fn pipeline_scene_matches_the_reference_key_for_key() {
     let mut expected = theirs.clone();
     expected.lambda = ours.lambda;
     expected.mu = ours.mu;
-    // The original printed the radius with Python's 12 significant digits; we keep the analytics' full value.
-    let r = ours.av_annulus_ring_radius.unwrap();
-    assert!(
-        (r - theirs.av_annulus_ring_radius.unwrap()).abs() < 1e-9,
-        "{r}"
-    );
-    expected.av_annulus_ring_radius = Some(r);
+
     // The mesh path is the producer's output inside the output folder, as in the reference.
     assert_eq!(ours, expected);
     assert_eq!(
@@ -281,7 +275,7 @@ fn pipeline_scene_matches_the_reference_key_for_key() {
         ours.upper_mv_center_point,
         Some([82.0641822815, 83.8615455627, 119.616348267])
     );
-    assert_eq!(ours.av_annulus_ring_radius, Some(15.7251167297255));
+    assert_eq!(ours.av_annulus_ring_radius, Some(15.7251167297));
     assert_eq!(
         (ours.delta_t, ours.max_time_step_its, ours.vis_per_x_ts),
         (0.05, 400, 5)

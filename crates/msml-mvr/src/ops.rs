@@ -24,7 +24,8 @@ fn flat_points(p: &[P3]) -> Vec<f64> {
 }
 
 /// The path for the operator's own file: the file output `port` if the plan pairs one with the target
-/// parameter, otherwise a side file named by the parameter (its file name only) or its default.
+/// parameter, otherwise a side file named by the parameter (its file name only) or its default; either way the
+/// output `port` is set to the final path.
 fn own_file(
     ctx: &mut TaskContext<'_>,
     port: &str,
@@ -41,7 +42,10 @@ fn own_file(
             .unwrap_or_else(|| default.into()),
         _ => default.to_string(),
     };
-    ctx.side_file(&name)
+    let staged = ctx.side_file(&name)?;
+    let fin = ctx.out_dir().join(&name);
+    ctx.set_output(port, Value::File(fin));
+    Ok(staged)
 }
 
 fn write_text(path: &std::path::Path, text: &str) -> Result<(), OperatorError> {
@@ -163,7 +167,7 @@ impl Operator for MaterialIdProducer {
             count(classify::MAT_UPPER_POSTERIOR),
             count(classify::MAT_LOWER)
         ));
-        let path = ctx.output_path("inpMeshFile")?;
+        let path = own_file(ctx, "inpMeshFile", "outputFilename", "hf3inpMeshFile.inp")?;
         write_text(
             &path,
             &inp::labelled_mesh_inp(&vol.points, &b.facets, &mats, &vol.tets),
@@ -554,7 +558,7 @@ impl Operator for SyntheticMitralValve {
             radial_segments: usize_param(ctx, "radialSegments", d.radial_segments, 1, 256)?,
         };
         let s = synthetic::synthetic_valve(&p)?;
-        let path = ctx.output_path("surface")?;
+        let path = own_file(ctx, "surface", "surfaceFilename", "syntheticValve.vtp")?;
         fileio::write_surface(&path, &s)?;
         ctx.info(&format!(
             "synthetic valve: {} points, {} triangles",
@@ -582,7 +586,7 @@ impl Operator for SyntheticAnnuloplastyRing {
             offset_z: ctx.param_f64_or("offsetZ", d.offset_z)?,
         };
         let s = synthetic::synthetic_ring(&p)?;
-        let path = ctx.output_path("ring")?;
+        let path = own_file(ctx, "ring", "ringFilename", "syntheticRing.vtp")?;
         fileio::write_surface(&path, &s)?;
         Ok(())
     }

@@ -12,7 +12,8 @@ use crate::render::{colormap, format_tick, nice_ticks, Camera, Canvas, Rgb, View
 
 const BG: Rgb = [255, 255, 255];
 const INK: Rgb = [30, 30, 30];
-const OUTLINE: Rgb = [120, 120, 120];
+const OUTLINE: Rgb = [110, 110, 110];
+const LABEL: Rgb = [90, 90, 160];
 
 /// Triangles with their vertex coordinates, for drawing.
 #[derive(Debug, Clone, Default)]
@@ -64,6 +65,10 @@ pub struct View {
     pub direction: V3,
     /// Screen up.
     pub up: V3,
+    /// Anatomical direction at the top of the picture (e.g. `anterior`).
+    pub top_label: &'static str,
+    /// Anatomical direction at the bottom of the picture.
+    pub bottom_label: &'static str,
 }
 
 /// The two standard views for a valve whose axis points from the ventricle to the atrium: from the atrium (looking
@@ -77,8 +82,22 @@ pub fn standard_views(axis: V3, anterior: V3) -> [View; 2] {
     let ant = ant.normalize();
     let side = a.cross(&ant).normalize();
     [
-        View { name: "atrial", caption: "view from the atrium", direction: -a, up: ant },
-        View { name: "side", caption: "side view (atrium up)", direction: side, up: a },
+        View {
+            name: "atrial",
+            caption: "view from the atrium",
+            direction: -a,
+            up: ant,
+            top_label: "anterior",
+            bottom_label: "posterior",
+        },
+        View {
+            name: "side",
+            caption: "side view",
+            direction: side,
+            up: a,
+            top_label: "atrium",
+            bottom_label: "ventricle",
+        },
     ]
 }
 
@@ -102,18 +121,33 @@ pub struct ValvePicture<'a> {
 pub fn render_valve(pic: &ValvePicture<'_>, view: &View, width: usize, height: usize) -> Canvas {
     let mut canvas = Canvas::new(width, height, BG);
     let cam = Camera::looking(view.direction, view.up);
-    let proj_d: Vec<Vector3<f64>> = pic.deformed.points.iter().map(|p| cam.project(p.coords)).collect();
-    let proj_u: Vec<Vector3<f64>> = pic.undeformed.points.iter().map(|p| cam.project(p.coords)).collect();
+    let proj_d: Vec<Vector3<f64>> = pic
+        .deformed
+        .points
+        .iter()
+        .map(|p| cam.project(p.coords))
+        .collect();
+    let proj_u: Vec<Vector3<f64>> = pic
+        .undeformed
+        .points
+        .iter()
+        .map(|p| cam.project(p.coords))
+        .collect();
     let mut lo = [f64::INFINITY; 2];
     let mut hi = [f64::NEG_INFINITY; 2];
     for p in proj_d.iter().chain(&proj_u) {
         lo = [lo[0].min(p.x), lo[1].min(p.y)];
         hi = [hi[0].max(p.x), hi[1].max(p.y)];
     }
-    let bar_w = 170.0;
-    let top = 60.0;
-    let margin = 20.0;
-    let rect = (margin, top, width as f64 - bar_w - 2.0 * margin, height as f64 - top - margin - 30.0);
+    let bar_w = 190.0;
+    let top = 90.0;
+    let margin = 24.0;
+    let rect = (
+        margin,
+        top,
+        width as f64 - bar_w - 2.0 * margin,
+        height as f64 - top - margin - 60.0,
+    );
     let vp = Viewport::fit(lo, hi, rect);
 
     // Undeformed silhouette: rasterise into a mask, then draw its border.
@@ -134,16 +168,34 @@ pub fn render_valve(pic: &ValvePicture<'_>, view: &View, width: usize, height: u
         }
         let shade = 0.45 + 0.55 * (n.dot(&view.direction.normalize()) / nn).abs();
         let v = t.map(|i| vp.to_pixel(proj_d[i as usize]));
-        let col = t.map(|i| colormap((pic.scalars.get(i as usize).copied().unwrap_or(s0) - s0) / span));
+        let col =
+            t.map(|i| colormap((pic.scalars.get(i as usize).copied().unwrap_or(s0) - s0) / span));
         canvas.triangle(v, col, shade);
     }
+    // Border pixels of the undeformed silhouette, thickened to 2 px so they read at report size; drawn
+    // faintly over the deformed valve and solid where the valve has moved away.
+    let is_border = |x: usize, y: usize| {
+        mask.covered(x, y)
+            && (!mask.covered(x - 1, y)
+                || !mask.covered(x + 1, y)
+                || !mask.covered(x, y - 1)
+                || !mask.covered(x, y + 1))
+    };
+    let mut border = vec![false; width * height];
     for y in 1..height - 1 {
         for x in 1..width - 1 {
-            if mask.covered(x, y)
-                && (!mask.covered(x - 1, y) || !mask.covered(x + 1, y) || !mask.covered(x, y - 1) || !mask.covered(x, y + 1))
-            {
+            if is_border(x, y) {
+                border[y * width + x] = true;
+                border[y * width + x + 1] = true;
+                border[(y + 1) * width + x] = true;
+            }
+        }
+    }
+    for y in 0..height {
+        for x in 0..width {
+            if border[y * width + x] {
                 if canvas.covered(x, y) {
-                    canvas.blend(x as i64, y as i64, OUTLINE, 0.35);
+                    canvas.blend(x as i64, y as i64, OUTLINE, 0.45);
                 } else {
                     canvas.put(x as i64, y as i64, OUTLINE);
                 }
@@ -152,17 +204,44 @@ pub fn render_valve(pic: &ValvePicture<'_>, view: &View, width: usize, height: u
     }
 
     canvas.text(margin as i64, 14, &pic.title, INK, 2);
-    canvas.text(margin as i64, 38, view.caption, INK, 1);
-    let legend_y = height as i64 - 26;
-    canvas.fill_rect(margin as i64, legend_y, 24, 2, OUTLINE);
-    canvas.text(margin as i64 + 30, legend_y - 3, "undeformed outline", INK, 1);
+    canvas.text(margin as i64, 40, view.caption, INK, 2);
+    // Anatomical orientation, centred above and below the drawing area.
+    let cx = (rect.0 + rect.2 / 2.0) as i64;
+    let lab_top = view.top_label.to_uppercase();
+    let lab_bot = view.bottom_label.to_uppercase();
+    canvas.text(
+        cx - Canvas::text_width(&lab_top, 2) / 2,
+        66,
+        &lab_top,
+        LABEL,
+        2,
+    );
+    canvas.text(
+        cx - Canvas::text_width(&lab_bot, 2) / 2,
+        height as i64 - 74,
+        &lab_bot,
+        LABEL,
+        2,
+    );
+    let legend_y = height as i64 - 30;
+    canvas.fill_rect(margin as i64, legend_y + 6, 30, 3, OUTLINE);
+    let x = margin as i64
+        + 38
+        + canvas.text(margin as i64 + 38, legend_y, "undeformed outline", INK, 2);
     // Scale bar: 10 mm.
     let ten_mm = (10.0 * vp.scale()).round() as i64;
-    let sx = margin as i64 + 200;
-    canvas.fill_rect(sx, legend_y, ten_mm, 3, INK);
-    canvas.text(sx + ten_mm + 6, legend_y - 3, "10 mm", INK, 1);
+    let sx = x.max(margin as i64 + 330) + 30;
+    canvas.fill_rect(sx, legend_y + 5, ten_mm, 5, INK);
+    canvas.text(sx + ten_mm + 10, legend_y, "10 mm", INK, 2);
 
-    draw_colour_bar(&mut canvas, width as i64 - bar_w as i64 + 10, top as i64 + 10, (height as i64 - 150).max(60), pic.range, &pic.bar_label);
+    draw_colour_bar(
+        &mut canvas,
+        width as i64 - bar_w as i64 + 10,
+        top as i64 + 10,
+        (height as i64 - 230).max(60),
+        pic.range,
+        &pic.bar_label,
+    );
     canvas
 }
 
@@ -174,19 +253,45 @@ fn draw_colour_bar(c: &mut Canvas, x: i64, y: i64, h: i64, range: (f64, f64), la
         c.fill_rect(x, y + row, w, 1, [col[0] as u8, col[1] as u8, col[2] as u8]);
     }
     c.line(x as f64, y as f64, (x + w) as f64, y as f64, INK, 1);
-    c.line(x as f64, (y + h) as f64, (x + w) as f64, (y + h) as f64, INK, 1);
+    c.line(
+        x as f64,
+        (y + h) as f64,
+        (x + w) as f64,
+        (y + h) as f64,
+        INK,
+        1,
+    );
     c.line(x as f64, y as f64, x as f64, (y + h) as f64, INK, 1);
-    c.line((x + w) as f64, y as f64, (x + w) as f64, (y + h) as f64, INK, 1);
+    c.line(
+        (x + w) as f64,
+        y as f64,
+        (x + w) as f64,
+        (y + h) as f64,
+        INK,
+        1,
+    );
     let (lo, hi) = range;
     if hi > lo {
         for t in nice_ticks(lo, hi, 6) {
             let yy = y + ((1.0 - (t - lo) / (hi - lo)) * (h - 1) as f64).round() as i64;
-            c.line((x + w) as f64, yy as f64, (x + w + 6) as f64, yy as f64, INK, 1);
-            c.text(x + w + 10, yy - 4, &format_tick(t), INK, 1);
+            c.line(
+                (x + w) as f64,
+                yy as f64,
+                (x + w + 6) as f64,
+                yy as f64,
+                INK,
+                1,
+            );
+            c.text(x + w + 10, yy - 8, &format_tick(t), INK, 2);
         }
     }
-    for (i, part) in label.split(' ').enumerate() {
-        c.text(x - 4, y + h + 12 + 12 * i as i64, part, INK, 1);
+    // Label lines (split at `|`) under the bar.
+    // The first two lines large (quantity, unit), further notes small.
+    let mut yy = y + h + 16;
+    for (i, part) in label.split('|').enumerate() {
+        let scale = if i < 2 { 2 } else { 1 };
+        c.text(x - 4, yy, part.trim(), INK, scale);
+        yy += 10 * scale + 2;
     }
 }
 
@@ -209,11 +314,17 @@ pub struct Panel<'a> {
 }
 
 /// Stacked panels sharing the x axis (`x_label` with units).
-pub fn plot_panels(title: &str, x_label: &str, panels: &[Panel<'_>], width: usize, height: usize) -> Canvas {
+pub fn plot_panels(
+    title: &str,
+    x_label: &str,
+    panels: &[Panel<'_>],
+    width: usize,
+    height: usize,
+) -> Canvas {
     let mut c = Canvas::new(width, height, BG);
     c.text(20, 12, title, INK, 2);
     let n = panels.len().max(1) as i64;
-    let (left, right, top, bottom) = (90i64, 30i64, 50i64, 50i64);
+    let (left, right, top, bottom) = (110i64, 30i64, 56i64, 56i64);
     let ph = (height as i64 - top - bottom) / n;
     let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
     for p in panels {
@@ -228,8 +339,8 @@ pub fn plot_panels(title: &str, x_label: &str, panels: &[Panel<'_>], width: usiz
         x1 = x0 + 1.0;
     }
     for (k, p) in panels.iter().enumerate() {
-        let py = top + k as i64 * ph + 10;
-        let h = ph - 40;
+        let py = top + k as i64 * ph + 16;
+        let h = ph - 56;
         let w = width as i64 - left - right;
         let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
         for cv in &p.curves {
@@ -254,22 +365,41 @@ pub fn plot_panels(title: &str, x_label: &str, panels: &[Panel<'_>], width: usiz
             let yy = ty(t);
             c.line(left as f64, yy, (left + w) as f64, yy, [225, 225, 225], 1);
             let s = format_tick(t);
-            c.text(left - 8 - Canvas::text_width(&s, 1), yy as i64 - 4, &s, INK, 1);
+            c.text(
+                left - 8 - Canvas::text_width(&s, 2),
+                yy as i64 - 8,
+                &s,
+                INK,
+                2,
+            );
         }
         for t in nice_ticks(x0, x1, 8) {
             let xx = tx(t);
             c.line(xx, (py + h) as f64, xx, (py + h + 5) as f64, INK, 1);
             let s = format_tick(t);
-            c.text(xx as i64 - Canvas::text_width(&s, 1) / 2, py + h + 9, &s, INK, 1);
+            c.text(
+                xx as i64 - Canvas::text_width(&s, 2) / 2,
+                py + h + 9,
+                &s,
+                INK,
+                2,
+            );
         }
         c.line(left as f64, py as f64, left as f64, (py + h) as f64, INK, 1);
-        c.line(left as f64, (py + h) as f64, (left + w) as f64, (py + h) as f64, INK, 1);
-        c.text(left + 6, py - 2, p.y_label, INK, 1);
+        c.line(
+            left as f64,
+            (py + h) as f64,
+            (left + w) as f64,
+            (py + h) as f64,
+            INK,
+            1,
+        );
+        c.text(left + 6, py - 6, p.y_label, INK, 2);
         let mut lx = left + w - 10;
         for cv in p.curves.iter().rev() {
-            lx -= Canvas::text_width(cv.label, 1) + 30;
-            c.fill_rect(lx, py + 3, 20, 3, cv.colour);
-            c.text(lx + 24, py, cv.label, INK, 1);
+            lx -= Canvas::text_width(cv.label, 2) + 36;
+            c.fill_rect(lx, py + 1, 24, 4, cv.colour);
+            c.text(lx + 30, py - 6, cv.label, INK, 2);
         }
         for cv in &p.curves {
             for win in cv.points.windows(2) {
@@ -285,7 +415,13 @@ pub fn plot_panels(title: &str, x_label: &str, panels: &[Panel<'_>], width: usiz
         }
     }
     let s = x_label;
-    c.text(left + (width as i64 - left - right) / 2 - Canvas::text_width(s, 1) / 2, height as i64 - 18, s, INK, 1);
+    c.text(
+        left + (width as i64 - left - right) / 2 - Canvas::text_width(s, 2) / 2,
+        height as i64 - 22,
+        s,
+        INK,
+        2,
+    );
     c
 }
 
@@ -315,10 +451,22 @@ mod tests {
     #[test]
     fn valve_picture_has_colour_and_outline() {
         let mesh = DrawMesh {
-            points: vec![P3::new(0.0, 0.0, 0.0), P3::new(10.0, 0.0, 0.0), P3::new(0.0, 10.0, 0.0), P3::new(10.0, 10.0, 0.0)],
+            points: vec![
+                P3::new(0.0, 0.0, 0.0),
+                P3::new(10.0, 0.0, 0.0),
+                P3::new(0.0, 10.0, 0.0),
+                P3::new(10.0, 10.0, 0.0),
+            ],
             triangles: vec![[0, 1, 2], [1, 3, 2]],
         };
-        let moved = DrawMesh { points: mesh.points.iter().map(|p| p + V3::new(2.0, 0.0, 0.0)).collect(), ..mesh.clone() };
+        let moved = DrawMesh {
+            points: mesh
+                .points
+                .iter()
+                .map(|p| p + V3::new(2.0, 0.0, 0.0))
+                .collect(),
+            ..mesh.clone()
+        };
         let scalars = [0.0, 50.0, 50.0, 100.0];
         let pic = ValvePicture {
             deformed: &moved,
@@ -330,19 +478,35 @@ mod tests {
         };
         let views = standard_views(V3::z(), V3::y());
         let c = render_valve(&pic, &views[0], 400, 300);
-        let red = c.pixels.iter().filter(|p| p[0] > 150 && p[1] < 120 && p[2] < 120).count();
+        let red = c
+            .pixels
+            .iter()
+            .filter(|p| p[0] > 150 && p[1] < 120 && p[2] < 120)
+            .count();
         let blue = c.pixels.iter().filter(|p| p[2] > 120 && p[0] < 90).count();
         let grey = c.pixels.iter().filter(|p| **p == OUTLINE).count();
-        assert!(red > 50 && blue > 50 && grey > 20, "red {red} blue {blue} grey {grey}");
+        assert!(
+            red > 50 && blue > 50 && grey > 20,
+            "red {red} blue {blue} grey {grey}"
+        );
     }
 
     #[test]
     fn plot_draws_curves() {
-        let pts: Vec<(f64, f64)> = (0..20).map(|i| (i as f64 * 0.25, (i as f64).sqrt())).collect();
+        let pts: Vec<(f64, f64)> = (0..20)
+            .map(|i| (i as f64 * 0.25, (i as f64).sqrt()))
+            .collect();
         let c = plot_panels(
             "t",
             "time [s]",
-            &[Panel { y_label: "area [mm2]", curves: vec![Curve { label: "coaptation", colour: [200, 0, 0], points: &pts }] }],
+            &[Panel {
+                y_label: "area [mm2]",
+                curves: vec![Curve {
+                    label: "coaptation",
+                    colour: [200, 0, 0],
+                    points: &pts,
+                }],
+            }],
             600,
             300,
         );

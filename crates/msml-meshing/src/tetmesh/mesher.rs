@@ -701,7 +701,13 @@ fn measure(
         triangles: faces.clone(),
         ..Default::default()
     };
-    let vertex_ok = edges_ok && ClosedSurface::new(&pts.to_vec(), &faces, false).is_ok();
+    let surface_check = ClosedSurface::new(pts, &faces, false);
+    if let Err(e) = &surface_check {
+        if std::env::var_os("MSML_TETMESH_TRACE").is_some() {
+            eprintln!("[tetmesh] boundary check: edges_ok {edges_ok}, {e}");
+        }
+    }
+    let vertex_ok = edges_ok && surface_check.is_ok();
     let mut on_boundary = vec![false; pts.len()];
     for f in &faces {
         for &v in f {
