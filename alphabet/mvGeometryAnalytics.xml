@@ -17,6 +17,9 @@
     </input>
     <output>
         <arg name="geometry" logical="Geometry" physical="vector.float"/>
+        <arg name="metricsFile" logical="object" physical="file">
+            <meta key="doc">JSON with every metric above, the landmark coordinates of annulus and ring, and the undersizing in percent (for the run report).</meta>
+        </arg>
         <arg name="annulusPerimeter" logical="Scalar" physical="float"/>
         <arg name="annulusProjectedArea" logical="Scalar" physical="float"/>
         <arg name="annulusSaddleArea" logical="Scalar" physical="float"/>

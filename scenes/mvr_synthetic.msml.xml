@@ -60,13 +60,17 @@
         <vonMisesStressComputation_mvrPostProcessingAnalytics id="aVonMisesStress"
                                                               path_to_sim_results="${mitralvalve_disp}"/>
         <RenderValve id="aValvePictures" stressSeries="${aVonMisesStress.stressSeries}"/>
+        <MvrReport id="aReport" stressSeries="${aVonMisesStress.stressSeries}"
+                   atrialView="${aValvePictures.atrialView}" sideView="${aValvePictures.sideView}"
+                   timePlot="${aValvePictures.timePlot}" annulusMetrics="${anMvGeometryAnalyzer.metricsFile}"
+                   segmentation="${aSyntheticValve}"/>
     </workflow>
 
     <environment>
         <solver linearSolver="direct" preconditioner="SGAUSS_SEIDEL" processingUnit="CPU"
                 timeIntegration="Newmark" dampingRayleighRatioMass="0.5" dampingRayleighRatioStiffness="0.5"
                 numParallelProcessesOnCPU="1" hf3_chanceOfContactBoolean="1"
-                hf3_ChordaePullStrength="10"/>
+                hf3_ChordaePullStrength="1"/>
         <simulation>
             <step name="ring_implantation" dt="0.05" iterations="60" visualizeSimResultsEvery1inXtimesteps="5"/>
         </simulation>

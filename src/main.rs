@@ -4,7 +4,10 @@
 
 mod cli;
 mod embedded;
+mod post;
 mod run;
+mod solve_cmd;
+mod summary;
 mod sweep;
 
 use clap::{Parser, Subcommand};
@@ -38,6 +41,10 @@ enum Command {
     Alphabet(cli::alphabet::AlphabetArgs),
     /// List the registered exporters and their features.
     Exporters(cli::exporters::ExportersArgs),
+    /// Run the elasticity solver on a HiFlow3 scene file (as written by the `hiflow3` exporter).
+    Solve(solve_cmd::SolveArgs),
+    /// Compute von Mises stress for a folder of existing simulation results (.vtu/.pvtu).
+    Post(post::PostArgs),
 }
 
 fn main() {
@@ -57,6 +64,8 @@ fn main() {
         Command::Graph(a) => cli::graph::main(a),
         Command::Alphabet(a) => cli::alphabet::main(a),
         Command::Exporters(a) => cli::exporters::main(a),
+        Command::Solve(a) => solve_cmd::main(a),
+        Command::Post(a) => post::main(a),
     };
     std::process::exit(code);
 }

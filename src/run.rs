@@ -161,6 +161,7 @@ pub fn main(args: RunArgs) -> i32 {
     };
     observer.clear();
     print_summary(&report);
+    crate::summary::finish(&report);
     report.exit_code()
 }
 

@@ -4,7 +4,8 @@
 //! (first `--set` varies slowest), each scenario in its own folder `OUT/<name>=<value>[,<name>=<value>…]` with its
 //! own `manifest.json`, and all of them with the cache `OUT/.msml-cache` (or `--cache-dir`): a task whose inputs do
 //! not depend on the swept values runs once and is restored into the other scenario folders from the cache. A value
-//! containing a comma is written `\,`. `OUT/sweep.json` lists the scenarios with their status and task counts.
+//! containing a comma is written `\,`. `OUT/sweep.json` lists the scenarios with their status and task counts; `OUT/sweep.csv` and `OUT/sweep.html`
+//! compare the scenarios' `summary.json` figures (ring mismatch, peak and 95th-percentile stress, coaptation area).
 //! Exit code: 130 if interrupted, else 1 if a scenario was invalid, else 2 if a task failed, else 0.
 
 use std::path::PathBuf;
@@ -128,6 +129,7 @@ pub fn main(args: SweepArgs) -> i32 {
 
     let mut worst = 0;
     let mut summary = Vec::new();
+    let mut finished: Vec<(String, Vec<(String, String)>)> = Vec::new();
     println!("msml sweep: {} scenarios, cache {}", runs.len(), cache_dir.display());
     for sets in &runs {
         let name = scenario_dir_name(sets);
@@ -165,6 +167,8 @@ pub fn main(args: SweepArgs) -> i32 {
         };
         observer.clear();
         crate::run::print_summary(&report);
+        crate::summary::finish(&report);
+        finished.push((name.clone(), sets.clone()));
         let code = report.exit_code();
         worst = if code == EXIT_CANCELLED || worst == EXIT_CANCELLED { EXIT_CANCELLED } else { worst.max(code) };
         summary.push(serde_json::json!({
@@ -185,6 +189,8 @@ pub fn main(args: SweepArgs) -> i32 {
         if let Err(e) = write_atomic(&root.join("sweep.json"), &bytes) {
             eprintln!("msml sweep: {e}");
         }
+        let names: Vec<String> = axes.iter().map(|(k, _)| k.clone()).collect();
+        crate::summary::write_sweep_table(&root, &names, &finished);
     }
     // 1 (invalid) outranks 2 (failed) only when nothing was interrupted.
     if worst == EXIT_CANCELLED {

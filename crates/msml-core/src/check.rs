@@ -1272,6 +1272,23 @@ impl<'a> Linker<'a> {
 
     // ---- environment ---------------------------------------------------------------------------------------
 
+    /// A copy of the environment with whole-value `${variable}` attribute values replaced by the variable's text.
+    fn env_with_variables(&self, env: &model::EnvDecl) -> model::EnvDecl {
+        let subst = |el: &crate::xml::XmlElement| {
+            let mut el = el.clone();
+            for a in &mut el.attrs {
+                let t = a.value.trim();
+                if let Some(name) = t.strip_prefix("${").and_then(|r| r.strip_suffix('}')) {
+                    if let Some(v) = self.vars.get(name) {
+                        a.value = render_value_text(&v.value);
+                    }
+                }
+            }
+            el
+        };
+        model::EnvDecl { solver: env.solver.as_ref().map(subst), steps: env.steps.iter().map(subst).collect(), span: env.span.clone() }
+    }
+
     fn build_environment(&mut self, file: &MsmlFile) -> Environment {
         let mut s = SolverSettings {
             linear_solver: "iterativeCG".into(),
@@ -1287,6 +1304,9 @@ impl<'a> Linker<'a> {
         };
         let mut steps = Vec::new();
         let Some(env) = &file.environment else { return Environment { solver: s, steps } };
+        // An environment attribute may be a whole-value variable reference (`iterations="${n_steps}"`), so
+        // `--set` can change solver settings and steps; other references are not allowed here.
+        let env = &self.env_with_variables(env);
         if let Some(el) = &env.solver {
             s.span = el.span.clone();
             for a in &el.attrs {

@@ -141,9 +141,8 @@ pub(crate) struct Detection {
     pub max_penetration: f64,
 }
 
-/// Finds penetrating node/facet pairs in the configuration `x` (current node coordinates). `search`
-/// (≥ the configured radius) widens the closest-point search so that nodes which penetrated deeper
-/// than the radius in an earlier solve are not lost.
+/// Finds penetrating node/facet pairs in the configuration `x` (current node coordinates) within the
+/// closest-point distance `search` (at least the configured radius).
 pub(crate) fn detect(
     sides: &[ContactSide; 2],
     reference: &[[f64; 3]],

@@ -206,8 +206,6 @@ struct Engine<'p> {
     factor_seconds: f64,
     linear_iterations: usize,
     tol: f64,
-    /// Largest penetration of the previous solve (widens the contact search).
-    last_penetration: f64,
 }
 
 impl<'p> Engine<'p> {
@@ -337,7 +335,9 @@ impl<'p> Engine<'p> {
             let cur: Vec<[f64; 3]> = (0..reference.len())
                 .map(|i| [0, 1, 2].map(|k| reference[i][k] + u[3 * i + k]))
                 .collect();
-            let det = detect(&sides, reference, &cur, &cfg, 2.0 * self.last_penetration);
+            // Widening the search with the previous penetration was tried; with the legacy P0067 loads
+            // (|u| > 50 mm) it picks up far-side facets and runs away, so the radius stays fixed.
+            let det = detect(&sides, reference, &cur, &cfg, cfg.search_radius);
             report.area_a = det.area_a;
             report.area_b = det.area_b;
             report.area = 0.5 * (det.area_a + det.area_b);
@@ -410,7 +410,6 @@ impl<'p> Engine<'p> {
             report.mean_penetration = if ksum > 0.0 { force / ksum } else { 0.0 };
         }
         self.sides = Some(sides);
-        self.last_penetration = report.max_penetration;
         result?;
         Ok((assemble_full(&x), iterations, report))
     }
@@ -768,7 +767,6 @@ pub fn run<E: std::error::Error + 'static>(
         factor_seconds: 0.0,
         linear_iterations: 0,
         tol: 1e-9 * dt,
-        last_penetration: 0.0,
     };
     let mut u = options
         .initial_displacement

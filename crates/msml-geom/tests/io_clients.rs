@@ -573,3 +573,48 @@ fn meshio_and_vtk_read_what_we_write() {
         }
     }
 }
+
+/// The shared CGAL mesh, read by us and written as `.vtu` and legacy `.vtk`, passes the shared VTK checker
+/// (`shared/tools/vtkcheck.py tets`) with the documented counts and volume (mvr-algorithms.md §4); the
+/// segmentation written as `.vtp` reads there with its counts.
+#[test]
+fn shared_vtkcheck_accepts_our_copies_of_the_p0067_files() {
+    let shared = repo_root().join("../shared");
+    let m =
+        io::read_tet_mesh(&shared.join("data/mitral/P0067/msml-reference/mvVolumeMesh3D_CGAL.vtk"))
+            .unwrap();
+    let s = io::read_surface(&shared.join("data/mitral/P0067/segmentation.vtp")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let seg = dir.path().join("segmentation.vtp");
+    io::write_surface(&seg, &s, &WriteOptions::default()).unwrap();
+    let run = |args: &[&str]| {
+        let out = Command::new("python3")
+            .current_dir(repo_root())
+            .arg(shared.join("tools/vtkcheck.py"))
+            .args(args)
+            .output()
+            .expect("python3 with vtk numpy");
+        assert!(
+            out.status.success(),
+            "vtkcheck {args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    for (ext, o) in [
+        ("vtu", WriteOptions::default()),
+        ("vtk", WriteOptions::default()),
+        ("vtu", WriteOptions::ascii()),
+    ] {
+        let p = dir.path().join(format!("cgal.{ext}"));
+        io::write_tet_mesh(&p, &m, &o).unwrap();
+        let line = run(&["tets", p.to_str().unwrap()]);
+        assert!(
+            line.starts_with("tets=69168 points=22142 min_signed_volume="),
+            "{line}"
+        );
+        assert!(line.contains(" volume=1080.1"), "{line}");
+    }
+    let line = run(&["readable", seg.to_str().unwrap()]);
+    assert_eq!(line.trim(), "segmentation.vtp 4950 9408");
+}

@@ -135,8 +135,8 @@ fn main() {
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
 
     println!(
-        "P0067 scenario ({} solver, {} steps, contact {})",
-        scene.solver_name, out.steps, scene.chance_of_contact
+        "P0067 scenario ({} solver, {} steps, contact {}, ChordaePullStrength {})",
+        scene.solver_name, out.steps, scene.chance_of_contact, scene.chordae_pull_strength
     );
     println!(
         "  labelling (.inp producer)   {t_label:8.2} s, VmHWM before solve {hwm_before:.0} MiB"

@@ -453,11 +453,16 @@ impl Exporter for Hiflow3Exporter {
         // Announce only once everything a consumer needs is on disk: the (empty) index and its sidecar with the
         // material, which the post-processor reads first.
         let early = msml_geom::series::SeriesIndex {
-            material: Some(msml_geom::series::SeriesMaterial { lambda_kpa: hf.lambda, mu_kpa: hf.mu }),
+            material: Some(msml_geom::series::SeriesMaterial {
+                lambda_kpa: hf.lambda,
+                mu_kpa: hf.mu,
+            }),
             ..Default::default()
         };
         drop(msml_core::stream::SeriesWriter::create(&index)?);
-        early.write_sidecar(&index).map_err(|e| OperatorError::file(&index, e))?;
+        early
+            .write_sidecar(&index)
+            .map_err(|e| OperatorError::file(&index, e))?;
         for id in &output_ids {
             ctx.task.announce_stream(id, Value::File(index.clone()));
         }

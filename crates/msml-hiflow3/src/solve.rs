@@ -454,10 +454,15 @@ pub fn solve(
         // K_eff ≈ 21 K is dominated by the nearly incompressible stiffness (ν = 0.488) and SGS-PCG needs hundreds
         // of iterations per step. `PCG` runs the preconditioned CG literally, warm-started from the last step.
         "CG" => {
-            if scene.preconditioning && Preconditioner::from_hiflow_name(&scene.preconditioner_name).is_none() {
+            if scene.preconditioning
+                && Preconditioner::from_hiflow_name(&scene.preconditioner_name).is_none()
+            {
                 return Err(SolveError::Unsupported {
                     key: "LinearSolver/PreconditionerName".into(),
-                    message: format!("`{}`: use NOPRECOND, JACOBI or SGAUSS_SEIDEL", scene.preconditioner_name),
+                    message: format!(
+                        "`{}`: use NOPRECOND, JACOBI or SGAUSS_SEIDEL",
+                        scene.preconditioner_name
+                    ),
                 });
             }
             (hooks.log)(&format!(

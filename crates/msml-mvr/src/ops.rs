@@ -354,6 +354,8 @@ impl Operator for GeometryAnalytics {
                 "ap_percent": 100.0 * (1.0 - ring_m.ap_diameter / annulus.ap_diameter),
                 "perimeter_percent": 100.0 * (1.0 - ring_m.perimeter / annulus.perimeter),
             },
+            "annulus_landmarks_mm": valve.as_ref().map(|(_, _, lm)| lm.points.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>()),
+            "ring_landmarks_mm": ring_lm.points.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
             "leaflets": {
                 "anterior_area_mm2": leaflets.anterior_area,
                 "posterior_area_mm2": leaflets.posterior_area,
@@ -361,7 +363,8 @@ impl Operator for GeometryAnalytics {
                 "posterior_length_mm": leaflets.posterior_length,
             },
         });
-        let jp = ctx.side_file(&format!("{}_annulus_metrics.json", ctx.task_id()))?;
+        let default_json = format!("{}_annulus_metrics.json", ctx.task_id());
+        let jp = own_file(ctx, "metricsFile", "metricsFilename", &default_json)?;
         write_text(
             &jp,
             &(serde_json::to_string_pretty(&json).unwrap_or_default() + "\n"),

@@ -507,7 +507,7 @@ fn ring_section(
         out.insert("mismatch_mm".into(), serde_json::json!(m));
     }
     out.remove("vector_area_mm2");
-    Some(serde_json::Value::Object(out))
+    (!out.is_empty()).then_some(serde_json::Value::Object(out))
 }
 
 /// Build the report's summary from the stress series index and the optional geometry records.

@@ -305,6 +305,7 @@ pub fn render_html(summary: &Json, figures: &[Figure], sweep: Option<&Table>) ->
                     escape(k),
                     fmt_num(
                         a.get("before")
+                            .or_else(|| a.get("analytics"))
                             .and_then(|b| b.get(*k))
                             .unwrap_or(&Json::Null),
                     ),

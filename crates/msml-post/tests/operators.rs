@@ -84,6 +84,33 @@ fn von_mises_operator_writes_the_analytic_stress() {
         assert!((p.coords - (q.coords + a * q.coords * 3.0)).norm() < 1e-12);
     }
     assert!(out.join("vm_steps/vMstress_0020.vtu").exists());
+    // Deterministic: a rerun into a fresh folder writes byte-identical files.
+    let out2 = dir.path().join("out2");
+    std::fs::create_dir_all(&out2).unwrap();
+    common::run_op(
+        &VonMisesStressComputation,
+        "vm",
+        &out2,
+        &[(
+            "path_to_sim_results",
+            Value::File(dir.path().join("sim/run_solution.pvd")),
+        )],
+        &[("outputPrefix", Value::Str("vMstress_".into()))],
+        &TARGETS,
+    )
+    .unwrap();
+    for f in [
+        "vm_last.vtu",
+        "vm.pvd",
+        "vm.series.json",
+        "vm_steps/vMstress_0010.vtu",
+    ] {
+        assert_eq!(
+            std::fs::read(out.join(f)).unwrap(),
+            std::fs::read(out2.join(f)).unwrap(),
+            "{f}"
+        );
+    }
     let name = format!("vonMisesStress_forMV_lambda{}_mu{}", lame.lambda, lame.mu);
     assert!(
         g.cell_data.get(&name).is_some(),

@@ -1,0 +1,174 @@
+//! The end of a run: merge per-task run times into `OUT/summary.json` (written by the `MvrReport` operator) and
+//! print the figures a surgeon asks for; and the ring-sweep comparison table.
+
+use std::path::Path;
+
+use msml_core::cache::write_atomic;
+use msml_core::exec::RunReport;
+use serde_json::Value as Json;
+
+fn num(v: &Json, path: &[&str]) -> Option<f64> {
+    let mut cur = v;
+    for p in path {
+        cur = cur.get(p)?;
+    }
+    cur.as_f64()
+}
+
+/// Add `run_times_s` (task id → seconds and status, from the manifest) to `OUT/summary.json` when the run wrote
+/// one, and print its key figures. Written through a temporary + rename: the file may be hard-linked into the cache.
+pub fn finish(report: &RunReport) {
+    let out = &report.manifest.out_dir;
+    let path = out.join("summary.json");
+    let Ok(text) = std::fs::read_to_string(&path) else { return };
+    let Ok(mut doc) = serde_json::from_str::<Json>(&text) else { return };
+    let times: serde_json::Map<String, Json> = report
+        .manifest
+        .tasks
+        .iter()
+        .map(|t| {
+            (t.id.clone(), serde_json::json!({ "seconds": t.seconds, "status": format!("{:?}", t.status).to_lowercase() }))
+        })
+        .collect();
+    if let Some(obj) = doc.as_object_mut() {
+        obj.insert("run_times_s".into(), Json::Object(times));
+        obj.insert("run_seconds".into(), Json::from(report.manifest.seconds));
+    }
+    let mut bytes = serde_json::to_vec_pretty(&doc).expect("json");
+    bytes.push(b'\n');
+    if let Err(e) = write_atomic(&path, &bytes) {
+        eprintln!("msml run: {e}");
+        return;
+    }
+    print_figures(&doc, &path);
+}
+
+fn print_figures(doc: &Json, path: &Path) {
+    let f = |p: &[&str]| num(doc, p).map(|x| format!("{x:.1}")).unwrap_or_else(|| "–".into());
+    println!("summary ({}):", path.display());
+    println!(
+        "  annulus perimeter {} → {} mm, projected area {} → {} mm², AP {} → {} mm, CW {} → {} mm",
+        f(&["annulus", "before", "perimeter_mm"]),
+        f(&["annulus", "after", "perimeter_mm"]),
+        f(&["annulus", "before", "projected_area_mm2"]),
+        f(&["annulus", "after", "projected_area_mm2"]),
+        f(&["annulus", "before", "ap_diameter_mm"]),
+        f(&["annulus", "after", "ap_diameter_mm"]),
+        f(&["annulus", "before", "commissural_diameter_mm"]),
+        f(&["annulus", "after", "commissural_diameter_mm"]),
+    );
+    println!("  ring mismatch mean {} mm, max {} mm", f(&["ring", "mismatch_mean_mm"]), f(&["ring", "mismatch_max_mm"]));
+    println!(
+        "  last step von Mises: anterior max {} / p95 {} kPa, posterior max {} / p95 {} kPa",
+        f(&["stress_last_step", "leaflets", "anterior", "max_von_mises_kpa"]),
+        f(&["stress_last_step", "leaflets", "anterior", "p95_von_mises_kpa"]),
+        f(&["stress_last_step", "leaflets", "posterior", "max_von_mises_kpa"]),
+        f(&["stress_last_step", "leaflets", "posterior", "p95_von_mises_kpa"]),
+    );
+    if let Some(series) = doc.get("coaptation_area_over_time").and_then(|v| v.as_array()) {
+        let areas: Vec<f64> = series.iter().filter_map(|s| s.get("area_mm2").and_then(|a| a.as_f64())).collect();
+        if let Some(last) = areas.last() {
+            let max = areas.iter().cloned().fold(0.0, f64::max);
+            println!("  coaptation area: last {last:.1} mm², max {max:.1} mm² over {} output steps", areas.len());
+        }
+    }
+    if let Some(times) = doc.get("run_times_s").and_then(|v| v.as_object()) {
+        let mut v: Vec<(&String, f64)> = times.iter().map(|(k, t)| (k, t["seconds"].as_f64().unwrap_or(0.0))).collect();
+        v.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(b.0)));
+        let top: Vec<String> = v.iter().take(5).map(|(k, s)| format!("{k} {s:.1} s")).collect();
+        println!("  slowest tasks: {}", top.join(", "));
+    }
+}
+
+/// Columns of the sweep table: (header, path in summary.json).
+const COLUMNS: [(&str, &[&str]); 10] = [
+    ("ring_mismatch_mean_mm", &["ring", "mismatch_mean_mm"]),
+    ("ring_mismatch_max_mm", &["ring", "mismatch_max_mm"]),
+    ("annulus_perimeter_after_mm", &["annulus", "after", "perimeter_mm"]),
+    ("annulus_area_after_mm2", &["annulus", "after", "projected_area_mm2"]),
+    ("peak_von_mises_kpa", &["stress_last_step", "max_von_mises_kpa"]),
+    ("p95_von_mises_kpa", &["stress_last_step", "p95_von_mises_kpa"]),
+    ("anterior_p95_von_mises_kpa", &["stress_last_step", "leaflets", "anterior", "p95_von_mises_kpa"]),
+    ("posterior_p95_von_mises_kpa", &["stress_last_step", "leaflets", "posterior", "p95_von_mises_kpa"]),
+    ("coaptation_area_last_mm2", &[]),
+    ("coaptation_area_max_mm2", &[]),
+];
+
+/// One row of figures from a scenario's summary.json (NaN where absent).
+fn row(doc: &Json) -> Vec<f64> {
+    let areas: Vec<f64> = doc
+        .get("coaptation_area_over_time")
+        .and_then(|v| v.as_array())
+        .map(|a| a.iter().filter_map(|s| s.get("area_mm2").and_then(|x| x.as_f64())).collect())
+        .unwrap_or_default();
+    COLUMNS
+        .iter()
+        .map(|(h, p)| match *h {
+            "coaptation_area_last_mm2" => areas.last().copied().unwrap_or(f64::NAN),
+            "coaptation_area_max_mm2" => areas.iter().cloned().fold(f64::NAN, f64::max),
+            _ => num(doc, p).unwrap_or(f64::NAN),
+        })
+        .collect()
+}
+
+/// Write `sweep.csv` and `sweep.html` in `root` from each scenario's `summary.json`; print the table.
+/// `scenarios` = (folder name, swept (name, value) pairs).
+pub fn write_sweep_table(root: &Path, set_names: &[String], scenarios: &[(String, Vec<(String, String)>)]) {
+    let mut rows = Vec::new();
+    for (dir, sets) in scenarios {
+        let Ok(text) = std::fs::read_to_string(root.join(dir).join("summary.json")) else { continue };
+        let Ok(doc) = serde_json::from_str::<Json>(&text) else { continue };
+        rows.push((dir.clone(), sets.clone(), row(&doc)));
+    }
+    if rows.is_empty() {
+        return;
+    }
+    let mut csv = String::from("scenario");
+    for n in set_names {
+        csv.push(',');
+        csv.push_str(n);
+    }
+    for (h, _) in COLUMNS {
+        csv.push(',');
+        csv.push_str(h);
+    }
+    csv.push('\n');
+    let mut html = String::from(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>msml ring sweep</title><style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:4px 8px;text-align:right}th{background:#eee}</style></head><body>\n<h1>Ring sweep</h1>\n<p>One scenario per value; figures from each scenario's <code>summary.json</code> (stress at the last step, kPa; lengths mm; areas mm²).</p>\n<table><tr><th>scenario</th>",
+    );
+    for n in set_names {
+        html.push_str(&format!("<th>{n}</th>"));
+    }
+    for (h, _) in COLUMNS {
+        html.push_str(&format!("<th>{h}</th>"));
+    }
+    html.push_str("</tr>\n");
+    println!("ring sweep ({}):", root.join("sweep.csv").display());
+    for (dir, sets, vals) in &rows {
+        csv.push_str(dir);
+        html.push_str(&format!("<tr><td><a href=\"{dir}/report.html\">{dir}</a></td>"));
+        for n in set_names {
+            let v = sets.iter().find(|(k, _)| k == n).map(|(_, v)| v.as_str()).unwrap_or("");
+            csv.push(',');
+            csv.push_str(v);
+            html.push_str(&format!("<td>{v}</td>"));
+        }
+        for v in vals {
+            csv.push(',');
+            csv.push_str(&format!("{v:.6}"));
+            html.push_str(&format!("<td>{v:.2}</td>"));
+        }
+        csv.push('\n');
+        html.push_str("</tr>\n");
+        println!(
+            "  {dir}: mismatch {:.2} mm, peak {:.1} kPa, p95 {:.1} kPa, coaptation {:.1} mm²",
+            vals[0], vals[4], vals[5], vals[8]
+        );
+    }
+    html.push_str("</table>\n</body></html>\n");
+    for (name, bytes) in [("sweep.csv", csv.into_bytes()), ("sweep.html", html.into_bytes())] {
+        if let Err(e) = write_atomic(&root.join(name), &bytes) {
+            eprintln!("msml sweep: {e}");
+        }
+    }
+}
