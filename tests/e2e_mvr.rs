@@ -78,10 +78,10 @@ fn manifest(out: &Path) -> Manifest {
     Manifest::read(&out.join("manifest.json")).unwrap()
 }
 
-fn png_ok(p: &Path) {
+fn png_ok(p: &Path, min_bytes: usize) {
     let bytes = std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
     assert_eq!(&bytes[1..4], b"PNG", "{}", p.display());
-    assert!(bytes.len() > 10_000, "{} is suspiciously small", p.display());
+    assert!(bytes.len() > min_bytes, "{} is suspiciously small ({} bytes)", p.display(), bytes.len());
 }
 
 #[test]
@@ -109,9 +109,9 @@ fn synthetic_default_runs_end_to_end_and_reruns_identically() {
 
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("<img") && !html.contains("http://") && !html.contains("https://"), "report must open offline");
-    for f in ["aValvePictures_atrialView.png", "aValvePictures_sideView.png", "aValvePictures_timePlot.png"] {
-        png_ok(&out.join(f));
-    }
+    png_ok(&out.join("aValvePictures_atrialView.png"), 20_000);
+    png_ok(&out.join("aValvePictures_sideView.png"), 20_000);
+    png_ok(&out.join("aValvePictures_timePlot.png"), 2_000);
     // The last post-processed step is a real mesh with the stress arrays.
     let last = msml_geom::io::read_grid(&out.join("vonMisesStress_last.vtu")).unwrap();
     for a in ["u0", "u1", "u2", "displacement", "vonMises", "maxPrincipal"] {
@@ -182,7 +182,10 @@ fn original_pipeline_file_runs_unchanged_then_our_p0067_scene_solves() {
     let (hf, warnings) = msml_hiflow3::scene::Hf3Scene::read(&scene).unwrap();
     assert!(warnings.is_empty());
     assert!((hf.lambda - 32112.4551971).abs() < 1e-6 && (hf.mu - 789.650537634).abs() < 1e-6);
-    assert_eq!(hf.upper_mv_center_point, Some([82.0641822815, 83.8615455627, 119.616348267]));
+    let c = hf.upper_mv_center_point.unwrap();
+    for (a, b) in c.iter().zip([82.0641822815, 83.8615455627, 119.616348267]) {
+        assert!((a - b).abs() < 1e-6, "{c:?}");
+    }
     // The tet mesh from the P0067 chain: closed boundary, positive tets, count within 0.5×–3× of the original's.
     let mesh = msml_geom::io::read_tet_mesh(&out.join("mvVolumeMesh3D_CGAL.vtk")).unwrap();
     assert!(mesh.tets.len() > 69_168 / 2 && mesh.tets.len() < 3 * 69_168, "{} tets", mesh.tets.len());

@@ -124,10 +124,30 @@ impl DigestMemo {
 
 /// A path as stored in keys and records: relative (with `/`) when inside the output folder, absolute otherwise.
 pub fn portable_path(path: &Path, out_dir: &Path) -> String {
-    match path.strip_prefix(out_dir) {
+    let path = lexically_normal(path);
+    match path.strip_prefix(lexically_normal(out_dir)) {
         Ok(rel) => rel.to_string_lossy().replace('\\', "/"),
         Err(_) => path.to_string_lossy().into_owned(),
     }
+}
+
+/// `a/b/../c` → `a/c` without touching the file system, so one file reached through different relative
+/// spellings (`scenes/../../shared/x` and `shared/x`) has one cache identity.
+pub fn lexically_normal(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                if !out.pop() {
+                    out.push("..");
+                }
+            }
+            other => out.push(other.as_os_str()),
+        }
+    }
+    out
 }
 
 /// Inverse of [`portable_path`].
@@ -361,6 +381,18 @@ impl CacheStore {
         let tmp = unique_tmp(dest);
         let linked = std::fs::hard_link(&obj, &tmp).is_ok() || std::fs::copy(&obj, &tmp).is_ok();
         linked && std::fs::rename(&tmp, dest).is_ok()
+    }
+}
+
+#[cfg(test)]
+mod lexical_tests {
+    use super::*;
+
+    #[test]
+    fn one_file_one_identity() {
+        assert_eq!(lexically_normal(Path::new("/w/main/scenes/../../shared/x.vtp")), PathBuf::from("/w/shared/x.vtp"));
+        assert_eq!(portable_path(Path::new("/o/./a/../b.vtk"), Path::new("/o")), "b.vtk");
+        assert_eq!(portable_path(Path::new("/elsewhere/b.vtk"), Path::new("/o")), "/elsewhere/b.vtk");
     }
 }
 
