@@ -1,16 +1,19 @@
-//! Embeds every `alphabet/*.xml` file into the binary (`EMBEDDED_ALPHABET` in `src/embedded.rs`).
+//! Embeds every `alphabet/*.xml` file into the binary (`EMBEDDED_ALPHABET` in `src/embedded.rs`), and the alphabet of
+//! the example operator crate, whose operators the binary links too (so `check` does not report them as missing).
 use std::path::PathBuf;
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
-    let dir = root.join("alphabet");
-    println!("cargo:rerun-if-changed={}", dir.display());
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .map(|rd| {
-            rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "xml")).collect()
-        })
-        .unwrap_or_default();
-    files.sort();
+    let mut files: Vec<PathBuf> = Vec::new();
+    for dir in [root.join("alphabet"), root.join("crates/msml-example-op/alphabet")] {
+        println!("cargo:rerun-if-changed={}", dir.display());
+        if let Ok(rd) = std::fs::read_dir(&dir) {
+            files.extend(
+                rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "xml")),
+            );
+        }
+    }
+    files.sort_by(|a, b| a.file_name().cmp(&b.file_name()));
     let mut out = String::from("/// Every `alphabet/*.xml` file: (file name, contents), sorted by name.\npub static EMBEDDED_ALPHABET: &[(&str, &str)] = &[\n");
     for f in &files {
         println!("cargo:rerun-if-changed={}", f.display());

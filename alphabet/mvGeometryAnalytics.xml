@@ -16,7 +16,7 @@
         </arg>
     </input>
     <output>
-        <arg name="geometry" logical="Geometry" physical="vector.float"/>
+        <arg name="geometry" logical="object" physical="vector.float"/>
         <arg name="metricsFile" logical="object" physical="file">
             <meta key="doc">JSON with every metric above, the landmark coordinates of annulus and ring, and the undersizing in percent (for the run report).</meta>
         </arg>

@@ -12,8 +12,8 @@
         <arg name="surfaceMesh" logical="TriangularSurface" physical="vtp"/>
     </input>
     <output>
-        <arg name="points" logical="object" physical="vector.float"/>
-        <arg name="forces" logical="object" physical="vector.float"/>
+        <arg name="points" logical="Position" physical="vector.float"/>
+        <arg name="forces" logical="Force" physical="vector.float"/>
         <arg name="nodes" logical="NodeSet" physical="vector.int"/>
         <arg name="bcDataFile" logical="object" physical="xml"/>
     </output>

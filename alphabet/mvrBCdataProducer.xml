@@ -13,8 +13,8 @@
         <arg name="ring" logical="object" physical="vtp"/>
     </input>
     <output>
-        <arg name="points" logical="object" physical="vector.float"/>
-        <arg name="displacements" logical="object" physical="vector.float"/>
+        <arg name="points" logical="Position" physical="vector.float"/>
+        <arg name="displacements" logical="Displacement" physical="vector.float"/>
         <arg name="nodes" logical="NodeSet" physical="vector.int"/>
         <arg name="bcDataFile" logical="object" physical="xml"/>
     </output>

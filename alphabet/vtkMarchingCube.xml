@@ -10,10 +10,10 @@
         <rust crate="msml-meshing" operator="vtkMarchingCube"/>
     </runtime>
     <input>
-        <arg name="image" logical="VolumeMesh" physical="file.vtk"/>
+        <arg name="image" logical="Image3D" physical="file.vtk"/>
     </input>
     <output>
-        <arg name="targetsurface" logical="SurfaceMesh" physical="file.vtk"/>
+        <arg name="targetsurface" logical="TriangularSurface" physical="file.vtk"/>
     </output>
     <parameters>
         <arg name="outFilename" physical="str" optional="true" target="true">

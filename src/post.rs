@@ -24,9 +24,7 @@ pub struct PostArgs {
 /// Run `msml post`; returns the process exit code (0 success, 64 usage, 2 failure).
 pub fn main(args: PostArgs) -> i32 {
     let lame = match (args.lambda, args.mu) {
-        (Some(lambda), Some(mu)) if lambda.is_finite() && mu.is_finite() && mu > 0.0 => {
-            Some(Lame { lambda, mu })
-        }
+        (Some(lambda), Some(mu)) if lambda.is_finite() && mu.is_finite() && mu > 0.0 => Some(Lame { lambda, mu }),
         (Some(_), Some(_)) => {
             eprintln!("msml post: --lambda and --mu must be finite numbers with μ > 0");
             return 64;
@@ -36,10 +34,7 @@ pub fn main(args: PostArgs) -> i32 {
     let out = args.out.clone().unwrap_or_else(|| args.dir.join("post"));
     match msml_post::standalone::post_folder(&args.dir, &out, lame) {
         Ok(r) => {
-            println!(
-                "material: λ = {} kPa, μ = {} kPa ({})",
-                r.lame.lambda, r.lame.mu, r.material_source
-            );
+            println!("material: λ = {} kPa, μ = {} kPa ({})", r.lame.lambda, r.lame.mu, r.material_source);
             for s in &r.steps {
                 println!(
                     "step {:>5}  t = {:<8} max vM {:>10.3} kPa  p95 {:>10.3} kPa  max |u| {:.3} mm  -> {}",

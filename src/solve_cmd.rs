@@ -34,9 +34,11 @@ enum Sink {
 impl Sink {
     fn new(quiet: bool) -> Sink {
         if !quiet && std::io::stderr().is_terminal() {
-            let style = indicatif::ProgressStyle::with_template("{spinner} step {pos}/{len} [{bar:40}] {percent:>3}% {elapsed:>4} eta {eta:>4} {msg}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-                .progress_chars("=> ");
+            let style = indicatif::ProgressStyle::with_template(
+                "{spinner} step {pos}/{len} [{bar:40}] {percent:>3}% {elapsed:>4} eta {eta:>4} {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> ");
             Sink::Bar(indicatif::ProgressBar::new(1).with_style(style))
         } else {
             Sink::Lines { last_percent: Mutex::new(-1) }
@@ -88,7 +90,10 @@ pub fn main(args: SolveArgs) -> i32 {
     let mut progress = |done: usize, total: usize| sink.progress(done, total, quiet);
     let mut log = |m: &str| sink.line(m, quiet);
     let cancelled = || cancel.load(Ordering::SeqCst);
-    let result = solve_scene_file(&args.scene, &mut SolveHooks { progress: &mut progress, log: &mut log, cancelled: &cancelled });
+    let result = solve_scene_file(
+        &args.scene,
+        &mut SolveHooks { progress: &mut progress, log: &mut log, cancelled: &cancelled },
+    );
     sink.finish();
     match result {
         Ok(out) => {

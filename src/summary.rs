@@ -27,7 +27,10 @@ pub fn finish(report: &RunReport) {
         .tasks
         .iter()
         .map(|t| {
-            (t.id.clone(), serde_json::json!({ "seconds": t.seconds, "status": format!("{:?}", t.status).to_lowercase() }))
+            (
+                t.id.clone(),
+                serde_json::json!({ "seconds": t.seconds, "status": format!("{:?}", t.status).to_lowercase() }),
+            )
         })
         .collect();
     if let Some(obj) = doc.as_object_mut() {
@@ -57,7 +60,11 @@ fn print_figures(doc: &Json, path: &Path) {
         f(&["annulus", "before", "commissural_diameter_mm"]),
         f(&["annulus", "after", "commissural_diameter_mm"]),
     );
-    println!("  ring mismatch mean {} mm, max {} mm", f(&["ring", "mismatch_mean_mm"]), f(&["ring", "mismatch_max_mm"]));
+    println!(
+        "  ring mismatch mean {} mm, max {} mm",
+        f(&["ring", "mismatch_mean_mm"]),
+        f(&["ring", "mismatch_max_mm"])
+    );
     println!(
         "  last step von Mises: anterior max {} / p95 {} kPa, posterior max {} / p95 {} kPa",
         f(&["stress_last_step", "leaflets", "anterior", "max_von_mises_kpa"]),

@@ -95,8 +95,23 @@ fn synthetic_default_runs_end_to_end_and_reruns_identically() {
     assert!(stdout.contains("annulus perimeter") && stdout.contains("von Mises"), "summary not printed:\n{stdout}");
 
     let m = manifest(&out);
-    assert!(m.tasks.iter().all(|t| t.status == TaskStatus::Ran), "{:?}", m.tasks.iter().map(|t| (&t.id, t.status)).collect::<Vec<_>>());
-    for op in ["SyntheticMitralValve", "SurfaceToVoxelDataOperator", "vtkMarchingCube", "CGALMeshVolumeFromSurface", "vtuToHf3inpIncMVmatIDsProducer", "mvrBCdataProducer", "hiflow3", "vonMisesStressComputation_mvrPostProcessingAnalytics", "RenderValve", "MvrReport"] {
+    assert!(
+        m.tasks.iter().all(|t| t.status == TaskStatus::Ran),
+        "{:?}",
+        m.tasks.iter().map(|t| (&t.id, t.status)).collect::<Vec<_>>()
+    );
+    for op in [
+        "SyntheticMitralValve",
+        "SurfaceToVoxelDataOperator",
+        "vtkMarchingCube",
+        "CGALMeshVolumeFromSurface",
+        "vtuToHf3inpIncMVmatIDsProducer",
+        "mvrBCdataProducer",
+        "hiflow3",
+        "vonMisesStressComputation_mvrPostProcessingAnalytics",
+        "RenderValve",
+        "MvrReport",
+    ] {
         assert!(m.tasks.iter().any(|t| t.operator == op), "no {op} task");
     }
     let summary = json(&out.join("summary.json"));
@@ -108,7 +123,10 @@ fn synthetic_default_runs_end_to_end_and_reruns_identically() {
     assert!((get(&summary, &["annulus", "before", "ap_diameter_mm"]) - 28.0).abs() < 0.56);
 
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-    assert!(html.contains("<img") && !html.contains("http://") && !html.contains("https://"), "report must open offline");
+    assert!(
+        html.contains("<img") && !html.contains("http://") && !html.contains("https://"),
+        "report must open offline"
+    );
     png_ok(&out.join("aValvePictures_atrialView.png"), 20_000);
     png_ok(&out.join("aValvePictures_sideView.png"), 20_000);
     png_ok(&out.join("aValvePictures_timePlot.png"), 2_000);
@@ -123,7 +141,11 @@ fn synthetic_default_runs_end_to_end_and_reruns_identically() {
     let o = msml(dir.path(), &["run", scene.to_str().unwrap(), "-o", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     let m2 = manifest(&out);
-    assert!(m2.tasks.iter().all(|t| t.status == TaskStatus::Cached), "{:?}", m2.tasks.iter().map(|t| (&t.id, t.status)).collect::<Vec<_>>());
+    assert!(
+        m2.tasks.iter().all(|t| t.status == TaskStatus::Cached),
+        "{:?}",
+        m2.tasks.iter().map(|t| (&t.id, t.status)).collect::<Vec<_>>()
+    );
     assert_eq!(deterministic_part(json(&out.join("summary.json"))), deterministic_part(summary));
     assert_eq!(std::fs::read(out.join("vonMisesStress_last.vtu")).unwrap(), last_bytes);
 }
@@ -133,14 +155,18 @@ fn ring_size_sweep_compares_three_rings() {
     let dir = tempfile::tempdir().unwrap();
     let scene = Path::new(ROOT).join("scenes/mvr_synthetic.msml.xml");
     let out = dir.path().join("sweep");
-    let o = msml(dir.path(), &["sweep", scene.to_str().unwrap(), "--set", "ring_size=28,30,32", "-o", out.to_str().unwrap()]);
+    let o = msml(
+        dir.path(),
+        &["sweep", scene.to_str().unwrap(), "--set", "ring_size=28,30,32", "-o", out.to_str().unwrap()],
+    );
     assert!(o.status.success(), "{}", text(&o));
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 4, "{csv}");
     let header: Vec<&str> = lines[0].split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}: {csv}"));
-    let rows: Vec<Vec<f64>> = lines[1..].iter().map(|l| l.split(',').skip(1).map(|x| x.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> =
+        lines[1..].iter().map(|l| l.split(',').skip(1).map(|x| x.parse().unwrap()).collect()).collect();
     let v = |r: usize, name: &str| rows[r][col(name) - 1];
     for r in 0..3 {
         assert_eq!(v(r, "ring_size"), [28.0, 30.0, 32.0][r]);
@@ -149,8 +175,15 @@ fn ring_size_sweep_compares_three_rings() {
         }
     }
     // A smaller ring pulls the annulus further: larger mismatch and higher stress.
-    assert!(v(0, "ring_mismatch_mean_mm") > v(1, "ring_mismatch_mean_mm") && v(1, "ring_mismatch_mean_mm") > v(2, "ring_mismatch_mean_mm"), "{csv}");
-    assert!(v(0, "p95_von_mises_kpa") > v(1, "p95_von_mises_kpa") && v(1, "p95_von_mises_kpa") > v(2, "p95_von_mises_kpa"), "{csv}");
+    assert!(
+        v(0, "ring_mismatch_mean_mm") > v(1, "ring_mismatch_mean_mm")
+            && v(1, "ring_mismatch_mean_mm") > v(2, "ring_mismatch_mean_mm"),
+        "{csv}"
+    );
+    assert!(
+        v(0, "p95_von_mises_kpa") > v(1, "p95_von_mises_kpa") && v(1, "p95_von_mises_kpa") > v(2, "p95_von_mises_kpa"),
+        "{csv}"
+    );
     assert!(std::fs::read_to_string(out.join("sweep.html")).unwrap().contains("ring_size=30/report.html"));
     // Tasks that do not depend on the ring ran once and were shared.
     let m = manifest(&out.join("ring_size=32"));
@@ -169,7 +202,10 @@ fn original_pipeline_file_runs_unchanged_then_our_p0067_scene_solves() {
     let cache = dir.path().join("cache");
     let out = dir.path().join("orig");
     let file = shared("msml-format/mitralvalvePreprocessingPipeline.msml.xml");
-    let o = msml(dir.path(), &["run", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--cache-dir", cache.to_str().unwrap()]);
+    let o = msml(
+        dir.path(),
+        &["run", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--cache-dir", cache.to_str().unwrap()],
+    );
     assert!(o.status.success(), "{}", text(&o));
     let m = manifest(&out);
     assert!(m.tasks.iter().all(|t| t.status == TaskStatus::Ran));
@@ -195,7 +231,19 @@ fn original_pipeline_file_runs_unchanged_then_our_p0067_scene_solves() {
     // Our P0067 scene, solved for 20 steps; the meshing tasks come from the shared cache.
     let out2 = dir.path().join("p0067");
     let scene = Path::new(ROOT).join("scenes/mvr_p0067.msml.xml");
-    let o = msml(dir.path(), &["run", scene.to_str().unwrap(), "-o", out2.to_str().unwrap(), "--cache-dir", cache.to_str().unwrap(), "--set", "n_steps=20"]);
+    let o = msml(
+        dir.path(),
+        &[
+            "run",
+            scene.to_str().unwrap(),
+            "-o",
+            out2.to_str().unwrap(),
+            "--cache-dir",
+            cache.to_str().unwrap(),
+            "--set",
+            "n_steps=20",
+        ],
+    );
     assert!(o.status.success(), "{}", text(&o));
     let m = manifest(&out2);
     for id in ["aSurfaceToVoxelsOperator", "aVoxelToContourOperator", "aVolumeMesher"] {

@@ -1286,7 +1286,11 @@ impl<'a> Linker<'a> {
             }
             el
         };
-        model::EnvDecl { solver: env.solver.as_ref().map(subst), steps: env.steps.iter().map(subst).collect(), span: env.span.clone() }
+        model::EnvDecl {
+            solver: env.solver.as_ref().map(subst),
+            steps: env.steps.iter().map(subst).collect(),
+            span: env.span.clone(),
+        }
     }
 
     fn build_environment(&mut self, file: &MsmlFile) -> Environment {

@@ -6,23 +6,23 @@
 //! It knows no concrete operator and no file format beyond XML.
 
 pub mod alphabet;
+pub mod cache;
 pub mod check;
 pub mod diag;
+pub mod exec;
 pub mod exporter;
 pub mod features;
+pub mod manifest;
 pub mod model;
 pub mod operator;
 pub mod plan;
 pub mod refs;
 pub mod scene;
+pub mod schedule;
+pub mod stream;
 pub mod types;
 pub mod value;
 pub mod xml;
-pub mod cache;
-pub mod exec;
-pub mod manifest;
-pub mod schedule;
-pub mod stream;
 
 pub use check::{check, load_alphabet, CheckOptions, CheckOutcome};
 pub use diag::{Diagnostic, Severity};

@@ -9,11 +9,9 @@ fn peak_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
-            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
-                l.split_whitespace()
-                    .nth(1)
-                    .and_then(|v| v.parse::<f64>().ok())
-            })
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse::<f64>().ok()))
         })
         .map(|kb| kb / 1024.0)
         .unwrap_or(f64::NAN)
@@ -40,14 +38,11 @@ fn shell_problem() -> Problem {
         if x[1].abs() < 1e-9 {
             p.constraints.push(NodeConstraint::fixed(i));
         } else if (x[1] - 15.0).abs() < 1e-9 {
-            p.constraints
-                .push(NodeConstraint::ramped(i, [0.0, -1.0, 0.5]));
+            p.constraints.push(NodeConstraint::ramped(i, [0.0, -1.0, 0.5]));
         }
     }
-    p.pressures.push(PressureLoad {
-        materials: vec![20],
-        profile: TimeProfile::legacy_pulse_mmhg(0.25, 0.05, 0.0, 20.0),
-    });
+    p.pressures
+        .push(PressureLoad { materials: vec![20], profile: TimeProfile::legacy_pulse_mmhg(0.25, 0.05, 0.0, 20.0) });
     p
 }
 
@@ -100,10 +95,7 @@ fn contact_problem() -> Problem {
         period: None,
         unit_to_kpa: MMHG_TO_KPA,
     };
-    p.pressures.push(PressureLoad {
-        materials: vec![20, 21],
-        profile: pulse,
-    });
+    p.pressures.push(PressureLoad { materials: vec![20, 21], profile: pulse });
     p.contact = Some(ContactConfig::new(vec![17], vec![18], 1700.0, 0.7));
     p
 }
@@ -114,10 +106,7 @@ fn main() {
     // `cargo bench --bench fem_solver -- contact` runs only the contact case, `-- shell` only the shell.
     let args: Vec<String> = std::env::args().collect();
     let only = |name: &str| {
-        !args
-            .iter()
-            .any(|a| a == "contact" || a == "shell" || a == "p0067")
-            || args.iter().any(|a| a == name)
+        !args.iter().any(|a| a == "contact" || a == "shell" || a == "p0067") || args.iter().any(|a| a == name)
     };
     if only("p0067") {
         p0067_bench();
@@ -133,59 +122,38 @@ fn main() {
 
 fn shell_bench() {
     let p = shell_problem();
-    println!(
-        "shell mesh: {} nodes, {} tets, {} dofs",
-        p.mesh.n_nodes(),
-        p.mesh.n_tets(),
-        p.mesh.n_dofs()
-    );
+    println!("shell mesh: {} nodes, {} tets, {} dofs", p.mesh.n_nodes(), p.mesh.n_tets(), p.mesh.n_dofs());
     let t = Instant::now();
     let sys = assemble(&p.mesh, &p.material, false);
     let t_asm = t.elapsed().as_secs_f64();
     println!("assembly K+M: {:.3} s (nnz {})", t_asm, sys.stiffness.nnz());
     let nm = NewmarkConstants::average_acceleration(0.05);
-    let keff = sys.stiffness.combine(&[
-        (1.0 + nm.a1 * 0.5, &sys.stiffness),
-        (nm.a0 + nm.a1 * 0.5, &sys.mass),
-    ]);
+    let keff = sys.stiffness.combine(&[(1.0 + nm.a1 * 0.5, &sys.stiffness), (nm.a0 + nm.a1 * 0.5, &sys.mass)]);
     let t = Instant::now();
     let f = CholeskyFactor::factor(&keff).unwrap();
     let t_fac = t.elapsed().as_secs_f64();
     println!("Cholesky (symbolic + numeric) of K_eff: {:.3} s", t_fac);
     let t = Instant::now();
     let f2 = f.refactor(&keff).unwrap();
-    println!(
-        "numeric refactorisation: {:.3} s",
-        t.elapsed().as_secs_f64()
-    );
+    println!("numeric refactorisation: {:.3} s", t.elapsed().as_secs_f64());
     let mut b = vec![1.0; keff.n];
     let t = Instant::now();
     for _ in 0..10 {
         f2.solve_in_place(&mut b);
     }
-    println!(
-        "triangular solves: {:.2} ms each",
-        t.elapsed().as_secs_f64() * 100.0
-    );
+    println!("triangular solves: {:.2} ms each", t.elapsed().as_secs_f64() * 100.0);
 
     let an = Analysis::Dynamic {
         dt: 0.05,
         steps: 400,
-        damping: RayleighDamping {
-            alpha: 0.5,
-            beta: 0.5,
-            factor: 1.0,
-        },
+        damping: RayleighDamping { alpha: 0.5, beta: 0.5, factor: 1.0 },
         lumped_mass: false,
     };
     let t = Instant::now();
     let s = run(
         &p,
         &an,
-        &RunOptions {
-            output_every: 5,
-            ..Default::default()
-        },
+        &RunOptions { output_every: 5, ..Default::default() },
         |_st: &StepState| Ok::<(), std::io::Error>(()),
         |_, _| {},
     )
@@ -203,22 +171,11 @@ fn shell_bench() {
     let an40 = Analysis::Dynamic {
         dt: 0.05,
         steps: 3,
-        damping: RayleighDamping {
-            alpha: 0.5,
-            beta: 0.5,
-            factor: 1.0,
-        },
+        damping: RayleighDamping { alpha: 0.5, beta: 0.5, factor: 1.0 },
         lumped_mass: false,
     };
     let t = Instant::now();
-    let s = run(
-        &p,
-        &an40,
-        &opts_cg,
-        |_st: &StepState| Ok::<(), std::io::Error>(()),
-        |_, _| {},
-    )
-    .unwrap();
+    let s = run(&p, &an40, &opts_cg, |_st: &StepState| Ok::<(), std::io::Error>(()), |_, _| {}).unwrap();
     println!(
         "3-step run with CG + SGAUSS_SEIDEL (abs tol 1e-8): total {:.2} s, {:.1} ms/step, {} CG iterations",
         t.elapsed().as_secs_f64(),
@@ -232,49 +189,24 @@ fn contact_bench() {
     let an = Analysis::Dynamic {
         dt: 0.05,
         steps: 100,
-        damping: RayleighDamping {
-            alpha: 0.5,
-            beta: 0.5,
-            factor: 1.0,
-        },
+        damping: RayleighDamping { alpha: 0.5, beta: 0.5, factor: 1.0 },
         lumped_mass: false,
     };
     let pc = contact_problem();
-    println!(
-        "contact mesh: {} nodes, {} tets, {} dofs",
-        pc.mesh.n_nodes(),
-        pc.mesh.n_tets(),
-        pc.mesh.n_dofs()
-    );
+    println!("contact mesh: {} nodes, {} tets, {} dofs", pc.mesh.n_nodes(), pc.mesh.n_tets(), pc.mesh.n_dofs());
     let t = Instant::now();
     let mut max_area: f64 = 0.0;
     let mut last = ContactReport::default();
-    let steps: usize = std::env::var("FEM_BENCH_STEPS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(100);
+    let steps: usize = std::env::var("FEM_BENCH_STEPS").ok().and_then(|v| v.parse().ok()).unwrap_or(100);
     let an = match an {
-        Analysis::Dynamic {
-            dt,
-            damping,
-            lumped_mass,
-            ..
-        } => Analysis::Dynamic {
-            dt,
-            steps,
-            damping,
-            lumped_mass,
-        },
+        Analysis::Dynamic { dt, damping, lumped_mass, .. } => Analysis::Dynamic { dt, steps, damping, lumped_mass },
         other => other,
     };
     let verbose = std::env::var("FEM_BENCH_VERBOSE").is_ok();
     let s = run(
         &pc,
         &an,
-        &RunOptions {
-            output_every: if verbose { 1 } else { 5 },
-            ..Default::default()
-        },
+        &RunOptions { output_every: if verbose { 1 } else { 5 }, ..Default::default() },
         |st: &StepState| {
             max_area = max_area.max(st.contact.area);
             last = st.contact;
@@ -301,42 +233,25 @@ fn contact_bench() {
     );
 }
 
-const P0067: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mitral/P0067/msml-reference/"
-);
+const P0067: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/mitral/P0067/msml-reference/");
 
 /// Reads the HiFlow3 UCD `.inp` (IncMV dialect): nodes, boundary triangles with materials, tets.
 fn read_inp(path: &str) -> (Vec<[f64; 3]>, Vec<[usize; 4]>, Vec<([usize; 3], i32)>) {
     let text = std::fs::read_to_string(path).expect("P0067 mesh");
-    let mut lines = text
-        .lines()
-        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
-    let head: Vec<usize> = lines
-        .next()
-        .unwrap()
-        .split_whitespace()
-        .map(|v| v.parse().unwrap())
-        .collect();
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
+    let head: Vec<usize> = lines.next().unwrap().split_whitespace().map(|v| v.parse().unwrap()).collect();
     let mut ids = std::collections::BTreeMap::new();
     let mut nodes = Vec::new();
     for _ in 0..head[0] {
         let f: Vec<&str> = lines.next().unwrap().split_whitespace().collect();
         ids.insert(f[0].parse::<i64>().unwrap(), nodes.len());
-        nodes.push([
-            f[1].parse().unwrap(),
-            f[2].parse().unwrap(),
-            f[3].parse().unwrap(),
-        ]);
+        nodes.push([f[1].parse().unwrap(), f[2].parse().unwrap(), f[3].parse().unwrap()]);
     }
     let (mut tets, mut tris) = (Vec::new(), Vec::new());
     for _ in 0..head[1] {
         let f: Vec<&str> = lines.next().unwrap().split_whitespace().collect();
         let mat: i32 = f[1].parse().unwrap();
-        let v: Vec<usize> = f[3..]
-            .iter()
-            .map(|x| ids[&x.parse::<i64>().unwrap()])
-            .collect();
+        let v: Vec<usize> = f[3..].iter().map(|x| ids[&x.parse::<i64>().unwrap()]).collect();
         match f[2] {
             "tet" => tets.push([v[0], v[1], v[2], v[3]]),
             "tri" => tris.push(([v[0], v[1], v[2]], mat)),
@@ -384,11 +299,7 @@ fn p0067_bench() {
     let mapped = map_points_to_nodes(&mesh, &pts);
     let maxd = mapped.iter().map(|m| m.distance).fold(0.0, f64::max);
     let cmapped = map_points_to_nodes(&mesh, &cpts);
-    let material = Material {
-        lambda: 32112.4551971,
-        mu: 789.650537634,
-        density: 1.0,
-    };
+    let material = Material { lambda: 32112.4551971, mu: 789.650537634, density: 1.0 };
     let mut p = Problem::new(mesh, material);
     let mut seen = std::collections::BTreeMap::new();
     for (m, d) in mapped.iter().zip(&disp) {
@@ -411,22 +322,15 @@ fn p0067_bench() {
             profile: TimeProfile::constant(1.0),
         });
     }
-    p.pressures.push(PressureLoad {
-        materials: vec![20],
-        profile: TimeProfile::legacy_pulse_mmhg(0.25, 3.0, 2.0, 20.0),
-    });
-    p.pressures.push(PressureLoad {
-        materials: vec![17, 18],
-        profile: TimeProfile::legacy_pulse_mmhg(0.75, 0.0, 2.0, 20.0),
-    });
+    p.pressures
+        .push(PressureLoad { materials: vec![20], profile: TimeProfile::legacy_pulse_mmhg(0.25, 3.0, 2.0, 20.0) });
+    p.pressures
+        .push(PressureLoad { materials: vec![17, 18], profile: TimeProfile::legacy_pulse_mmhg(0.75, 0.0, 2.0, 20.0) });
     p.contact = Some(ContactConfig::new(vec![17], vec![18], 1700.0, 0.7));
     {
         let sys = assemble(&p.mesh, &p.material, false);
         let nm = NewmarkConstants::average_acceleration(0.05);
-        let keff = sys.stiffness.combine(&[
-            (1.0 + nm.a1 * 0.5, &sys.stiffness),
-            (nm.a0 + nm.a1 * 0.5, &sys.mass),
-        ]);
+        let keff = sys.stiffness.combine(&[(1.0 + nm.a1 * 0.5, &sys.stiffness), (nm.a0 + nm.a1 * 0.5, &sys.mass)]);
         let t = Instant::now();
         let f = CholeskyFactor::factor(&keff).unwrap();
         let tf = t.elapsed().as_secs_f64();
@@ -443,18 +347,11 @@ fn p0067_bench() {
             t.elapsed().as_secs_f64() * 100.0
         );
     }
-    let steps: usize = std::env::var("FEM_BENCH_STEPS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(400);
+    let steps: usize = std::env::var("FEM_BENCH_STEPS").ok().and_then(|v| v.parse().ok()).unwrap_or(400);
     let an = Analysis::Dynamic {
         dt: 0.05,
         steps,
-        damping: RayleighDamping {
-            alpha: 0.5,
-            beta: 0.5,
-            factor: 1.0,
-        },
+        damping: RayleighDamping { alpha: 0.5, beta: 0.5, factor: 1.0 },
         lumped_mass: false,
     };
     let verbose = std::env::var("FEM_BENCH_VERBOSE").is_ok();
@@ -466,19 +363,12 @@ fn p0067_bench() {
     let s = run(
         &p,
         &an,
-        &RunOptions {
-            output_every: 5,
-            ..Default::default()
-        },
+        &RunOptions { output_every: 5, ..Default::default() },
         |st: &StepState| {
             max_area = max_area.max(st.contact.area);
             max_active = max_active.max(st.contact.active_area);
             last = st.contact;
-            umax = st
-                .displacement
-                .iter()
-                .map(|u| (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt())
-                .fold(0.0, f64::max);
+            umax = st.displacement.iter().map(|u| (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt()).fold(0.0, f64::max);
             if verbose {
                 eprintln!(
                     "  step {} t={:.2}: its {} facts {} |u|max {:.3} contact {:?}",

@@ -26,11 +26,7 @@ pub struct Material {
 impl Material {
     /// From Young's modulus E [kPa], Poisson ratio ν and density ρ.
     pub fn from_young_poisson(e: f64, nu: f64, density: f64) -> Material {
-        Material {
-            lambda: e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
-            mu: e / (2.0 * (1.0 + nu)),
-            density,
-        }
+        Material { lambda: e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)), mu: e / (2.0 * (1.0 + nu)), density }
     }
     /// Young's modulus.
     pub fn young(&self) -> f64 {
@@ -45,12 +41,7 @@ impl Material {
 /// P2 tet shape functions and reference gradients at ξ (VTK node order).
 pub fn p2_shape(xi: [f64; 3]) -> ([f64; 10], [[f64; 3]; 10]) {
     let l = [1.0 - xi[0] - xi[1] - xi[2], xi[0], xi[1], xi[2]];
-    let dl: [[f64; 3]; 4] = [
-        [-1.0, -1.0, -1.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.0, 0.0, 1.0],
-    ];
+    let dl: [[f64; 3]; 4] = [[-1.0, -1.0, -1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     let mut n = [0.0; 10];
     let mut dn = [[0.0; 3]; 10];
     for i in 0..4 {
@@ -90,8 +81,7 @@ pub fn p2_tri_shape(xi: [f64; 2]) -> ([f64; 6], [[f64; 2]; 6]) {
 }
 
 fn inv3(j: [[f64; 3]; 3]) -> (f64, [[f64; 3]; 3]) {
-    let det = j[0][0] * (j[1][1] * j[2][2] - j[1][2] * j[2][1])
-        - j[0][1] * (j[1][0] * j[2][2] - j[1][2] * j[2][0])
+    let det = j[0][0] * (j[1][1] * j[2][2] - j[1][2] * j[2][1]) - j[0][1] * (j[1][0] * j[2][2] - j[1][2] * j[2][0])
         + j[0][2] * (j[1][0] * j[2][1] - j[1][1] * j[2][0]);
     let id = 1.0 / det;
     let inv = [
@@ -123,12 +113,7 @@ pub(crate) fn element_gradients(
 ) -> Vec<(Vec<f64>, Vec<[f64; 3]>, f64)> {
     match order {
         ElementOrder::P1 => {
-            let dn: [[f64; 3]; 4] = [
-                [-1.0, -1.0, -1.0],
-                [1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [0.0, 0.0, 1.0],
-            ];
+            let dn: [[f64; 3]; 4] = [[-1.0, -1.0, -1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
             let (det, inv) = jacobian(x, &dn);
             let g = phys(&dn, &inv);
             vec![(vec![0.25; 4], g, det / 6.0)]
@@ -170,12 +155,7 @@ fn phys(dn: &[[f64; 3]], inv: &[[f64; 3]; 3]) -> Vec<[f64; 3]> {
 }
 
 /// Dense element stiffness (row-major, dof order node-major).
-pub fn element_stiffness(
-    x: &[[f64; 3]],
-    order: ElementOrder,
-    mat: &Material,
-    rule: &[QuadPoint<3>],
-) -> Vec<f64> {
+pub fn element_stiffness(x: &[[f64; 3]], order: ElementOrder, mat: &Material, rule: &[QuadPoint<3>]) -> Vec<f64> {
     let nen = x.len();
     let m = 3 * nen;
     let mut ke = vec![0.0; m * m];
@@ -199,12 +179,7 @@ pub fn element_stiffness(
 }
 
 /// Dense element consistent mass (row-major, dof order node-major).
-pub fn element_mass(
-    x: &[[f64; 3]],
-    order: ElementOrder,
-    density: f64,
-    rule: &[QuadPoint<3>],
-) -> Vec<f64> {
+pub fn element_mass(x: &[[f64; 3]], order: ElementOrder, density: f64, rule: &[QuadPoint<3>]) -> Vec<f64> {
     let nen = x.len();
     let m = 3 * nen;
     let mut me = vec![0.0; m * m];
@@ -254,8 +229,7 @@ pub struct AssembledSystem {
 /// it is only offered for P1; for P2 it falls back to HRZ diagonal scaling).
 pub fn assemble(mesh: &FemMesh, mat: &Material, lumped_mass: bool) -> AssembledSystem {
     let order = mesh.order();
-    let pattern =
-        BlockPattern::from_elements(mesh.n_nodes(), (0..mesh.n_tets()).map(|t| mesh.tet(t)));
+    let pattern = BlockPattern::from_elements(mesh.n_nodes(), (0..mesh.n_tets()).map(|t| mesh.tet(t)));
     let rule_k = tet_rule(3);
     let rule_m = tet_rule(4);
     let elems: Vec<(Vec<f64>, Vec<f64>)> = (0..mesh.n_tets())
@@ -281,17 +255,11 @@ pub fn assemble(mesh: &FemMesh, mat: &Material, lumped_mass: bool) -> AssembledS
     stiffness.val = kv;
     let mut mass = pattern.template.clone();
     mass.val = mv;
-    AssembledSystem {
-        pattern,
-        stiffness,
-        mass,
-    }
+    AssembledSystem { pattern, stiffness, mass }
 }
 
 fn lump(me: &mut [f64], m: usize, order: ElementOrder) {
-    let total: f64 = (0..m)
-        .map(|i| me[i * m..(i + 1) * m].iter().sum::<f64>())
-        .sum();
+    let total: f64 = (0..m).map(|i| me[i * m..(i + 1) * m].iter().sum::<f64>()).sum();
     let diag: Vec<f64> = (0..m).map(|i| me[i * m + i]).collect();
     let dsum: f64 = diag.iter().sum();
     for i in 0..m {
@@ -388,10 +356,7 @@ pub(crate) fn dot_slice(a: &[f64], b: &[f64]) -> f64 {
 /// Stress (Voigt order xx, yy, zz, yz, xz, xy) at the centroid of each tet for a dof vector `u`.
 pub fn centroid_stress(mesh: &FemMesh, mat: &Material, u: &[f64]) -> Vec<[f64; 6]> {
     let order = mesh.order();
-    let centroid = [QuadPoint {
-        xi: [0.25, 0.25, 0.25],
-        w: 1.0 / 6.0,
-    }];
+    let centroid = [QuadPoint { xi: [0.25, 0.25, 0.25], w: 1.0 / 6.0 }];
     (0..mesh.n_tets())
         .into_par_iter()
         .map(|t| {
@@ -407,9 +372,7 @@ pub fn centroid_stress(mesh: &FemMesh, mat: &Material, u: &[f64]) -> Vec<[f64; 6
                 }
             }
             let tr = h[0][0] + h[1][1] + h[2][2];
-            let s = |a: usize, b: usize| {
-                mat.mu * (h[a][b] + h[b][a]) + if a == b { mat.lambda * tr } else { 0.0 }
-            };
+            let s = |a: usize, b: usize| mat.mu * (h[a][b] + h[b][a]) + if a == b { mat.lambda * tr } else { 0.0 };
             [s(0, 0), s(1, 1), s(2, 2), s(1, 2), s(0, 2), s(0, 1)]
         })
         .collect()

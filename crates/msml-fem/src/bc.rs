@@ -28,37 +28,21 @@ pub struct NodeConstraint {
 impl NodeConstraint {
     /// All three components fixed at zero.
     pub fn fixed(node: usize) -> NodeConstraint {
-        NodeConstraint {
-            node,
-            values: [Some(0.0); 3],
-            kind: ConstraintKind::Fixed,
-        }
+        NodeConstraint { node, values: [Some(0.0); 3], kind: ConstraintKind::Fixed }
     }
     /// All three components prescribed, constant in time.
     pub fn fixed_value(node: usize, d: [f64; 3]) -> NodeConstraint {
-        NodeConstraint {
-            node,
-            values: [Some(d[0]), Some(d[1]), Some(d[2])],
-            kind: ConstraintKind::Fixed,
-        }
+        NodeConstraint { node, values: [Some(d[0]), Some(d[1]), Some(d[2])], kind: ConstraintKind::Fixed }
     }
     /// Ramped displacement vector (a ring BC).
     pub fn ramped(node: usize, d: [f64; 3]) -> NodeConstraint {
-        NodeConstraint {
-            node,
-            values: [Some(d[0]), Some(d[1]), Some(d[2])],
-            kind: ConstraintKind::Ramped,
-        }
+        NodeConstraint { node, values: [Some(d[0]), Some(d[1]), Some(d[2])], kind: ConstraintKind::Ramped }
     }
     /// One fixed component (e.g. a symmetry plane: u_x = 0).
     pub fn component(node: usize, component: usize, value: f64) -> NodeConstraint {
         let mut values = [None; 3];
         values[component] = Some(value);
-        NodeConstraint {
-            node,
-            values,
-            kind: ConstraintKind::Fixed,
-        }
+        NodeConstraint { node, values, kind: ConstraintKind::Fixed }
     }
 }
 
@@ -75,10 +59,7 @@ pub struct RampSchedule {
 
 impl Default for RampSchedule {
     fn default() -> Self {
-        RampSchedule {
-            duration: 1.0,
-            release_after: false,
-        }
+        RampSchedule { duration: 1.0, release_after: false }
     }
 }
 
@@ -112,10 +93,7 @@ pub struct CompiledConstraints {
 
 /// Sorts constraints into dofs, merges identical duplicates and reports conflicting ones (values that
 /// differ by more than 1e-12 relative, or the same dof both fixed and ramped with different values).
-pub fn compile_constraints(
-    constraints: &[NodeConstraint],
-    n_nodes: usize,
-) -> Result<CompiledConstraints, FemError> {
+pub fn compile_constraints(constraints: &[NodeConstraint], n_nodes: usize) -> Result<CompiledConstraints, FemError> {
     let mut list: Vec<(usize, f64, bool, usize)> = Vec::new();
     for (i, c) in constraints.iter().enumerate() {
         if c.node >= n_nodes {
@@ -139,24 +117,15 @@ pub fn compile_constraints(
         }
     }
     list.sort_by(|a, b| a.0.cmp(&b.0).then(a.3.cmp(&b.3)));
-    let mut out = CompiledConstraints {
-        dofs: Vec::new(),
-        values: Vec::new(),
-        ramped: Vec::new(),
-        merged_duplicates: 0,
-    };
+    let mut out =
+        CompiledConstraints { dofs: Vec::new(), values: Vec::new(), ramped: Vec::new(), merged_duplicates: 0 };
     for (dof, v, ramped, _) in list {
         if out.dofs.last() == Some(&dof) {
             let last = out.values.len() - 1;
             let w = out.values[last];
             let same = (v - w).abs() <= 1e-12 * v.abs().max(w.abs()).max(1e-300);
             if !same || (ramped != out.ramped[last] && v != 0.0) {
-                return Err(FemError::ConflictingDirichlet {
-                    node: dof / 3,
-                    component: dof % 3,
-                    first: w,
-                    second: v,
-                });
+                return Err(FemError::ConflictingDirichlet { node: dof / 3, component: dof % 3, first: w, second: v });
             }
             // Zero fixed + zero ramped: keep it fixed (never released).
             out.ramped[last] &= ramped;
@@ -198,21 +167,14 @@ impl Grid {
         let mut h = h_hint.max(ext * 1e-6).max(1e-300);
         // Bound the cell count.
         loop {
-            let d: Vec<f64> = (0..3)
-                .map(|k| ((hi[k] - lo[k]) / h).floor() + 1.0)
-                .collect();
+            let d: Vec<f64> = (0..3).map(|k| ((hi[k] - lo[k]) / h).floor() + 1.0).collect();
             if d[0] * d[1] * d[2] <= 8.0 * boxes.len() as f64 + 64.0 {
                 break;
             }
             h *= 1.5;
         }
         let dims = [0, 1, 2].map(|k| ((hi[k] - lo[k]) / h).floor() as usize + 1);
-        let mut g = Grid {
-            lo,
-            h,
-            dims,
-            cells: Vec::new(),
-        };
+        let mut g = Grid { lo, h, dims, cells: Vec::new() };
         for (i, (a, b)) in boxes.iter().enumerate() {
             let ia = g.cell_of(*a);
             let ib = g.cell_of(*b);
@@ -288,11 +250,7 @@ impl NodeLocator {
         }
         let vol: f64 = (0..3).map(|k| (hi[k] - lo[k]).max(1e-12)).product();
         let h = (vol / points.len().max(1) as f64).cbrt() * 2.0;
-        NodeLocator {
-            grid: Grid::new(&boxes, h),
-            points,
-            ids: ids.to_vec(),
-        }
+        NodeLocator { grid: Grid::new(&boxes, h), points, ids: ids.to_vec() }
     }
     /// Locator over all vertices of a mesh.
     pub fn for_vertices(mesh: &FemMesh) -> NodeLocator {
@@ -408,15 +366,9 @@ impl FacetLocator {
                 (lo, hi)
             })
             .collect();
-        let mean: f64 = boxes
-            .iter()
-            .map(|(a, b)| (0..3).map(|k| b[k] - a[k]).fold(0.0, f64::max))
-            .sum::<f64>()
+        let mean: f64 = boxes.iter().map(|(a, b)| (0..3).map(|k| b[k] - a[k]).fold(0.0, f64::max)).sum::<f64>()
             / boxes.len().max(1) as f64;
-        FacetLocator {
-            grid: Grid::new(&boxes, mean.max(1e-12)),
-            tris,
-        }
+        FacetLocator { grid: Grid::new(&boxes, mean.max(1e-12)), tris }
     }
 
     /// Locator over mesh facets (reference configuration), in the order of `facets`.
@@ -508,13 +460,7 @@ pub fn map_points_to_facets(
         .iter()
         .map(|p| {
             loc.closest(*p).map(|hit| {
-                (
-                    crate::loads::PointTarget::Facet {
-                        facet: facets[hit.facet],
-                        weights: hit.weights,
-                    },
-                    hit.distance,
-                )
+                (crate::loads::PointTarget::Facet { facet: facets[hit.facet], weights: hit.weights }, hit.distance)
             })
         })
         .collect()

@@ -36,12 +36,7 @@ pub struct ContactConfig {
 
 impl ContactConfig {
     /// Defaults for the given pair: at most 10 active-set iterations, stop when ≤ 2 % (+1 node) changed.
-    pub fn new(
-        materials_a: Vec<i32>,
-        materials_b: Vec<i32>,
-        penalty: f64,
-        search_radius: f64,
-    ) -> ContactConfig {
+    pub fn new(materials_a: Vec<i32>, materials_b: Vec<i32>, penalty: f64, search_radius: f64) -> ContactConfig {
         ContactConfig {
             materials_a,
             materials_b,
@@ -99,13 +94,7 @@ impl ContactSide {
         for i in 0..nodes.len() {
             node_tri_ptr[i + 1] += node_tri_ptr[i];
         }
-        ContactSide {
-            tris,
-            nodes,
-            area,
-            node_tri_ptr,
-            node_tri: pairs.iter().map(|p| p.1).collect(),
-        }
+        ContactSide { tris, nodes, area, node_tri_ptr, node_tri: pairs.iter().map(|p| p.1).collect() }
     }
     pub(crate) fn total_area(&self) -> f64 {
         self.area.iter().sum()
@@ -114,10 +103,7 @@ impl ContactSide {
 
 fn tri_area_normal(x: &[[f64; 3]], t: &[usize; 3]) -> [f64; 3] {
     let (a, b, c) = (x[t[0]], x[t[1]], x[t[2]]);
-    cross(
-        [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
-        [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
-    )
+    cross([b[0] - a[0], b[1] - a[1], b[2] - a[2]], [c[0] - a[0], c[1] - a[1], c[2] - a[2]])
 }
 
 /// A linearised contact constraint: gap g = g_x + Σ b_k u[dofs_k], energy ½ k g².
@@ -157,13 +143,7 @@ pub(crate) fn detect(
         if slave.nodes.is_empty() || master.tris.is_empty() {
             continue;
         }
-        let loc = FacetLocator::new(
-            master
-                .tris
-                .iter()
-                .map(|t| [x[t[0]], x[t[1]], x[t[2]]])
-                .collect(),
-        );
+        let loc = FacetLocator::new(master.tris.iter().map(|t| [x[t[0]], x[t[1]], x[t[2]]]).collect());
         let found: Vec<Option<(ContactTerm, bool, f64)>> = (0..slave.nodes.len())
             .into_par_iter()
             .with_min_len(256)
@@ -192,14 +172,7 @@ pub(crate) fn detect(
                 if dot(ns, nb) >= 0.0 {
                     return None;
                 }
-                let g = dot(
-                    [
-                        p[0] - hit.point[0],
-                        p[1] - hit.point[1],
-                        p[2] - hit.point[2],
-                    ],
-                    nb,
-                );
+                let g = dot([p[0] - hit.point[0], p[1] - hit.point[1], p[2] - hit.point[2]], nb);
                 let within = g.abs() <= cfg.search_radius;
                 let mut dofs = [0usize; 12];
                 let mut b = [0.0; 12];
@@ -211,16 +184,8 @@ pub(crate) fn detect(
                         b[3 + 3 * m + k] = -hit.weights[m] * nb[k];
                     }
                 }
-                let g_x: f64 = (0..12)
-                    .map(|j| b[j] * reference[dofs[j] / 3][dofs[j] % 3])
-                    .sum();
-                let term = ContactTerm {
-                    dofs,
-                    b,
-                    k: 0.5 * cfg.penalty * slave.area[i],
-                    g_x,
-                    slave: (pass as u8, s),
-                };
+                let g_x: f64 = (0..12).map(|j| b[j] * reference[dofs[j] / 3][dofs[j] % 3]).sum();
+                let term = ContactTerm { dofs, b, k: 0.5 * cfg.penalty * slave.area[i], g_x, slave: (pass as u8, s) };
                 if !(within || g < 0.0) {
                     return None;
                 }

@@ -8,12 +8,7 @@ use thiserror::Error;
 pub enum FemError {
     /// A tetrahedron or facet refers to a node index that does not exist.
     #[error("FEM001 {entity} {index}: node index {node} out of range (mesh has {n_nodes} nodes)")]
-    NodeIndexOutOfRange {
-        entity: &'static str,
-        index: usize,
-        node: usize,
-        n_nodes: usize,
-    },
+    NodeIndexOutOfRange { entity: &'static str, index: usize, node: usize, n_nodes: usize },
     /// A tetrahedron has (near) zero volume.
     #[error("FEM002 tetrahedron {index}: degenerate (volume {volume:e})")]
     DegenerateTet { index: usize, volume: f64 },
@@ -22,27 +17,18 @@ pub enum FemError {
     FacetNotOnMesh { index: usize, nodes: [usize; 3] },
     /// Two Dirichlet values for the same degree of freedom disagree.
     #[error("FEM004 Dirichlet conflict at node {node} component {component}: {first} vs {second}")]
-    ConflictingDirichlet {
-        node: usize,
-        component: usize,
-        first: f64,
-        second: f64,
-    },
+    ConflictingDirichlet { node: usize, component: usize, first: f64, second: f64 },
     /// A configuration value is invalid (negative time step, empty mesh, ...).
     #[error("FEM005 invalid configuration `{key}`: {reason}")]
     InvalidConfig { key: &'static str, reason: String },
     /// The system matrix is not positive definite (rigid-body modes not constrained, bad material).
-    #[error("FEM006 step {step}: system matrix not positive definite (pivot {pivot}); are rigid-body modes constrained?")]
+    #[error(
+        "FEM006 step {step}: system matrix not positive definite (pivot {pivot}); are rigid-body modes constrained?"
+    )]
     NotPositiveDefinite { step: usize, pivot: usize },
     /// The iterative solver did not reach the tolerance.
     #[error("FEM007 step {step}: {solver} did not converge in {iterations} iterations (residual {residual:e}, tolerance {tolerance:e})")]
-    NotConverged {
-        step: usize,
-        solver: String,
-        iterations: usize,
-        residual: f64,
-        tolerance: f64,
-    },
+    NotConverged { step: usize, solver: String, iterations: usize, residual: f64, tolerance: f64 },
     /// The solution contains NaN or infinity.
     #[error("FEM008 step {step} (t = {time}): non-finite displacement at node {node}")]
     NonFinite { step: usize, time: f64, node: usize },
@@ -51,18 +37,10 @@ pub enum FemError {
     Factorisation { step: usize, reason: String },
     /// A load or constraint refers to a facet index that does not exist.
     #[error("FEM010 {entity}: facet index {facet} out of range ({n_facets} facets)")]
-    FacetIndexOutOfRange {
-        entity: &'static str,
-        facet: usize,
-        n_facets: usize,
-    },
+    FacetIndexOutOfRange { entity: &'static str, facet: usize, n_facets: usize },
     /// A vector given by the caller has the wrong length.
     #[error("FEM011 `{what}`: length {got}, expected {expected}")]
-    LengthMismatch {
-        what: &'static str,
-        got: usize,
-        expected: usize,
-    },
+    LengthMismatch { what: &'static str, got: usize, expected: usize },
 }
 
 impl FemError {

@@ -15,10 +15,7 @@ pub struct TetGrid {
 impl TetGrid {
     /// Boundary facets labelled by `classify(centroid, outward unit normal)`; facets for which it returns
     /// `None` are left out.
-    pub fn facets(
-        &self,
-        classify: impl Fn([f64; 3], [f64; 3]) -> Option<i32>,
-    ) -> Vec<([usize; 3], i32)> {
+    pub fn facets(&self, classify: impl Fn([f64; 3], [f64; 3]) -> Option<i32>) -> Vec<([usize; 3], i32)> {
         boundary_faces(&self.nodes, &self.tets)
             .into_iter()
             .filter_map(|f| {
@@ -59,14 +56,7 @@ pub fn mapped_box(n: [usize; 3], size: [f64; 3], map: impl Fn([f64; 3]) -> [f64;
             }
         }
     }
-    const PERMS: [[usize; 3]; 6] = [
-        [0, 1, 2],
-        [0, 2, 1],
-        [1, 0, 2],
-        [1, 2, 0],
-        [2, 0, 1],
-        [2, 1, 0],
-    ];
+    const PERMS: [[usize; 3]; 6] = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
     let mut tets = Vec::with_capacity(6 * nx * ny * nz);
     for k in 0..nz {
         for j in 0..ny {
@@ -132,11 +122,7 @@ pub fn sphere_octant(a: f64, b: f64, n_surface: usize, n_radial: usize) -> TetGr
             let lo = |v: usize| l * m + v;
             let hi = |v: usize| (l + 1) * m + v;
             let (p, q, r) = (s[0], s[1], s[2]);
-            for tet in [
-                [lo(p), lo(q), lo(r), hi(r)],
-                [lo(p), lo(q), hi(q), hi(r)],
-                [lo(p), hi(p), hi(q), hi(r)],
-            ] {
+            for tet in [[lo(p), lo(q), lo(r), hi(r)], [lo(p), lo(q), hi(q), hi(r)], [lo(p), hi(p), hi(q), hi(r)]] {
                 tets.push(orient(&nodes, tet));
             }
         }
@@ -146,13 +132,7 @@ pub fn sphere_octant(a: f64, b: f64, n_surface: usize, n_radial: usize) -> TetGr
 
 /// Thin curved shell (a cylindrical patch of radius `radius`, angle `angle`, height `height`,
 /// thickness `thickness`) with `n = [n_angle, n_height, n_thickness]` cells; mimics a leaflet mesh.
-pub fn curved_shell(
-    n: [usize; 3],
-    radius: f64,
-    angle: f64,
-    height: f64,
-    thickness: f64,
-) -> TetGrid {
+pub fn curved_shell(n: [usize; 3], radius: f64, angle: f64, height: f64, thickness: f64) -> TetGrid {
     mapped_box(n, [1.0, 1.0, 1.0], |p| {
         let th = angle * (p[0] - 0.5);
         let r = radius + thickness * (p[2] - 0.5);

@@ -37,8 +37,8 @@ pub mod sparse;
 
 pub use assembly::{assemble, centroid_stress, strain_energy, AssembledSystem, Material};
 pub use bc::{
-    compile_constraints, map_points_to_facets, map_points_to_nodes, ConstraintKind, FacetLocator,
-    MappedNode, NodeConstraint, NodeLocator, RampSchedule,
+    compile_constraints, map_points_to_facets, map_points_to_nodes, ConstraintKind, FacetLocator, MappedNode,
+    NodeConstraint, NodeLocator, RampSchedule,
 };
 pub use contact::ContactConfig;
 pub use error::{FemError, RunError};
@@ -47,7 +47,6 @@ pub use loads::{PointForce, PointTarget, PressureLoad, ProfileShape, TimeProfile
 pub use mesh::{boundary_faces, ElementOrder, FemMesh, MeshFacet};
 pub use newmark::{NewmarkConstants, RayleighDamping};
 pub use solver::{
-    external_load, run, solve_static, Analysis, ContactReport, Problem, RunOptions, RunSummary,
-    StepState,
+    external_load, run, solve_static, Analysis, ContactReport, Problem, RunOptions, RunSummary, StepState,
 };
 pub use sparse::SymCsc;

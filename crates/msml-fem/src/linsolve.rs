@@ -24,9 +24,7 @@ impl Preconditioner {
         match name.trim().to_ascii_uppercase().as_str() {
             "NOPRECOND" | "NONE" => Some(Preconditioner::None),
             "JACOBI" => Some(Preconditioner::Jacobi),
-            "SGAUSS_SEIDEL" | "SYMMETRIC_GAUSS_SEIDEL" => {
-                Some(Preconditioner::SymmetricGaussSeidel)
-            }
+            "SGAUSS_SEIDEL" | "SYMMETRIC_GAUSS_SEIDEL" => Some(Preconditioner::SymmetricGaussSeidel),
             _ => None,
         }
     }
@@ -53,12 +51,7 @@ pub enum LinearSolver {
 impl LinearSolver {
     /// From HiFlow3 names: `SolverName` (`CG`; anything else with Cholesky semantics is rejected by the
     /// caller) and `PreconditionerName`.
-    pub fn cg_from_hiflow(
-        precond: &str,
-        max_iterations: usize,
-        abs_tol: f64,
-        rel_tol: f64,
-    ) -> Option<LinearSolver> {
+    pub fn cg_from_hiflow(precond: &str, max_iterations: usize, abs_tol: f64, rel_tol: f64) -> Option<LinearSolver> {
         Some(LinearSolver::Cg {
             preconditioner: Preconditioner::from_hiflow_name(precond)?,
             max_iterations,
@@ -99,8 +92,8 @@ impl CholeskyFactor {
     /// Symbolic analysis (fill-reducing ordering) and numeric factorisation.
     pub fn factor(a: &SymCsc) -> Result<CholeskyFactor, FactorError> {
         let m = faer_ref(a);
-        let symbolic = SymbolicLlt::try_new(m.symbolic(), Side::Lower)
-            .map_err(|e| FactorError::Other(format!("{e:?}")))?;
+        let symbolic =
+            SymbolicLlt::try_new(m.symbolic(), Side::Lower).map_err(|e| FactorError::Other(format!("{e:?}")))?;
         Self::refactor_with(symbolic, a)
     }
 
@@ -109,23 +102,15 @@ impl CholeskyFactor {
         Self::refactor_with(self.symbolic.clone(), a)
     }
 
-    fn refactor_with(
-        symbolic: SymbolicLlt<usize>,
-        a: &SymCsc,
-    ) -> Result<CholeskyFactor, FactorError> {
+    fn refactor_with(symbolic: SymbolicLlt<usize>, a: &SymCsc) -> Result<CholeskyFactor, FactorError> {
         let m = faer_ref(a);
-        let llt =
-            Llt::try_new_with_symbolic(symbolic.clone(), m, Side::Lower).map_err(|e| match e {
-                faer::sparse::linalg::LltError::Numeric(
-                    faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index },
-                ) => FactorError::NotPositiveDefinite(index),
-                other => FactorError::Other(format!("{other:?}")),
-            })?;
-        Ok(CholeskyFactor {
-            symbolic,
-            llt,
-            n: a.n,
-        })
+        let llt = Llt::try_new_with_symbolic(symbolic.clone(), m, Side::Lower).map_err(|e| match e {
+            faer::sparse::linalg::LltError::Numeric(
+                faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index },
+            ) => FactorError::NotPositiveDefinite(index),
+            other => FactorError::Other(format!("{other:?}")),
+        })?;
+        Ok(CholeskyFactor { symbolic, llt, n: a.n })
     }
 
     /// Solves A x = b in place.
@@ -152,14 +137,7 @@ impl PreconditionerOp {
     /// Builds the preconditioner data for `a`.
     pub fn new(kind: Preconditioner, a: &SymCsc) -> PreconditionerOp {
         let diag = a.diag();
-        PreconditionerOp {
-            kind,
-            inv_diag: diag
-                .iter()
-                .map(|d| if *d != 0.0 { 1.0 / d } else { 1.0 })
-                .collect(),
-            diag,
-        }
+        PreconditionerOp { kind, inv_diag: diag.iter().map(|d| if *d != 0.0 { 1.0 / d } else { 1.0 }).collect(), diag }
     }
 
     /// z = P⁻¹ r.
@@ -233,11 +211,7 @@ pub fn pcg(
     let tol = abs_tol.max(rel_tol * dot(b, b).sqrt());
     let mut rn = dot(&r, &r).sqrt();
     if rn <= tol {
-        return CgOutcome {
-            iterations: 0,
-            residual: rn,
-            converged: true,
-        };
+        return CgOutcome { iterations: 0, residual: rn, converged: true };
     }
     let mut z = vec![0.0; n];
     precond(&r, &mut z);
@@ -248,11 +222,7 @@ pub fn pcg(
         op(&p, &mut ap);
         let pap = dot(&p, &ap);
         if !(pap > 0.0) {
-            return CgOutcome {
-                iterations: it,
-                residual: rn,
-                converged: false,
-            };
+            return CgOutcome { iterations: it, residual: rn, converged: false };
         }
         let alpha = rz / pap;
         for i in 0..n {
@@ -261,11 +231,7 @@ pub fn pcg(
         }
         rn = dot(&r, &r).sqrt();
         if rn <= tol {
-            return CgOutcome {
-                iterations: it,
-                residual: rn,
-                converged: true,
-            };
+            return CgOutcome { iterations: it, residual: rn, converged: true };
         }
         precond(&r, &mut z);
         let rz_new = dot(&r, &z);
@@ -275,9 +241,5 @@ pub fn pcg(
             p[i] = z[i] + beta * p[i];
         }
     }
-    CgOutcome {
-        iterations: max_iterations,
-        residual: rn,
-        converged: false,
-    }
+    CgOutcome { iterations: max_iterations, residual: rn, converged: false }
 }

@@ -70,11 +70,7 @@ impl TimeProfile {
         if t < self.start - eps || t > self.end + eps {
             return 0.0;
         }
-        let rel = if self.start.is_finite() {
-            t - self.start
-        } else {
-            t
-        };
+        let rel = if self.start.is_finite() { t - self.start } else { t };
         let tau = match self.period {
             Some(p) if p > 0.0 => {
                 let r = rel.rem_euclid(p);

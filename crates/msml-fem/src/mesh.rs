@@ -69,11 +69,7 @@ fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -85,12 +81,7 @@ pub fn tet_volume6(p: [[f64; 3]; 4]) -> f64 {
 }
 
 /// Outward-oriented faces of a positively oriented tet, as (face, opposite local vertex).
-const TET_FACES: [([usize; 3], usize); 4] = [
-    ([1, 2, 3], 0),
-    ([0, 3, 2], 1),
-    ([0, 1, 3], 2),
-    ([0, 2, 1], 3),
-];
+const TET_FACES: [([usize; 3], usize); 4] = [([1, 2, 3], 0), ([0, 3, 2], 1), ([0, 1, 3], 2), ([0, 2, 1], 3)];
 
 fn sorted3(f: [usize; 3]) -> [usize; 3] {
     let mut s = f;
@@ -135,11 +126,7 @@ impl FemMesh {
     /// Negatively oriented tets are reoriented (vertices 1 and 2 swapped, counted in
     /// [`FemMesh::reoriented_tets`]); degenerate tets are an error. Each facet must be a face of a tet; its
     /// vertex order is changed if needed so that its normal points out of that tet.
-    pub fn new_p1(
-        nodes: &[[f64; 3]],
-        tets: &[[usize; 4]],
-        facets: &[([usize; 3], i32)],
-    ) -> Result<FemMesh, FemError> {
+    pub fn new_p1(nodes: &[[f64; 3]], tets: &[[usize; 4]], facets: &[([usize; 3], i32)]) -> Result<FemMesh, FemError> {
         let n = nodes.len();
         if n == 0 || tets.is_empty() {
             return Err(FemError::InvalidConfig {
@@ -163,20 +150,12 @@ impl FemMesh {
         for (i, t) in tets.iter().enumerate() {
             for &v in t {
                 if v >= n {
-                    return Err(FemError::NodeIndexOutOfRange {
-                        entity: "tetrahedron",
-                        index: i,
-                        node: v,
-                        n_nodes: n,
-                    });
+                    return Err(FemError::NodeIndexOutOfRange { entity: "tetrahedron", index: i, node: v, n_nodes: n });
                 }
             }
             let v6 = tet_volume6([nodes[t[0]], nodes[t[1]], nodes[t[2]], nodes[t[3]]]);
             if !(v6.abs() > vol_eps) {
-                return Err(FemError::DegenerateTet {
-                    index: i,
-                    volume: v6 / 6.0,
-                });
+                return Err(FemError::DegenerateTet { index: i, volume: v6 / 6.0 });
             }
             if v6 < 0.0 {
                 reoriented += 1;
@@ -209,26 +188,16 @@ impl FemMesh {
             let key = sorted3(*f);
             let pos = faces.partition_point(|e| e.0 < key);
             if pos >= faces.len() || faces[pos].0 != key {
-                return Err(FemError::FacetNotOnMesh {
-                    index: i,
-                    nodes: *f,
-                });
+                return Err(FemError::FacetNotOnMesh { index: i, nodes: *f });
             }
             let (_, t, opp) = faces[pos];
             let x_opp = nodes[flat[4 * t + opp]];
             let mut fv = *f;
-            let nrm = cross(
-                sub(nodes[fv[1]], nodes[fv[0]]),
-                sub(nodes[fv[2]], nodes[fv[0]]),
-            );
+            let nrm = cross(sub(nodes[fv[1]], nodes[fv[0]]), sub(nodes[fv[2]], nodes[fv[0]]));
             if dot(nrm, sub(nodes[fv[0]], x_opp)) < 0.0 {
                 fv.swap(1, 2);
             }
-            out_facets.push(MeshFacet {
-                nodes: fv.to_vec(),
-                material: *mat,
-                tet: t,
-            });
+            out_facets.push(MeshFacet { nodes: fv.to_vec(), material: *mat, tet: t });
         }
         Ok(FemMesh {
             order: ElementOrder::P1,
@@ -243,13 +212,7 @@ impl FemMesh {
 
     /// Quadratic version of a P1 mesh with edge midpoints at the straight-edge midpoints.
     pub fn elevate_p2(&self) -> FemMesh {
-        self.elevate_p2_with(|a, b| {
-            [
-                (a[0] + b[0]) * 0.5,
-                (a[1] + b[1]) * 0.5,
-                (a[2] + b[2]) * 0.5,
-            ]
-        })
+        self.elevate_p2_with(|a, b| [(a[0] + b[0]) * 0.5, (a[1] + b[1]) * 0.5, (a[2] + b[2]) * 0.5])
     }
 
     /// Quadratic version of a P1 mesh; `midpoint(x_a, x_b)` places the edge node (e.g. on a curved
@@ -271,11 +234,7 @@ impl FemMesh {
         edges.dedup();
         let nv = self.n_vertices;
         let mut nodes = self.nodes.clone();
-        nodes.extend(
-            edges
-                .iter()
-                .map(|e| midpoint(self.nodes[e[0]], self.nodes[e[1]])),
-        );
+        nodes.extend(edges.iter().map(|e| midpoint(self.nodes[e[0]], self.nodes[e[1]])));
         let edge_node = |a: usize, b: usize| -> usize {
             let key = [a.min(b), a.max(b)];
             nv + edges.binary_search(&key).expect("edge of the mesh")
@@ -296,11 +255,7 @@ impl FemMesh {
                 for e in TRI_EDGES {
                     v.push(edge_node(f.nodes[e[0]], f.nodes[e[1]]));
                 }
-                MeshFacet {
-                    nodes: v,
-                    material: f.material,
-                    tet: f.tet,
-                }
+                MeshFacet { nodes: v, material: f.material, tet: f.tet }
             })
             .collect();
         FemMesh {
@@ -357,31 +312,21 @@ impl FemMesh {
     }
     /// Indices of facets whose material is in `materials` (ascending).
     pub fn facets_with_material(&self, materials: &[i32]) -> Vec<usize> {
-        (0..self.facets.len())
-            .filter(|&i| materials.contains(&self.facets[i].material))
-            .collect()
+        (0..self.facets.len()).filter(|&i| materials.contains(&self.facets[i].material)).collect()
     }
     /// Total volume of the tets (straight-sided measure).
     pub fn volume(&self) -> f64 {
         (0..self.n_tets())
             .map(|t| {
                 let v = self.tet(t);
-                tet_volume6([
-                    self.nodes[v[0]],
-                    self.nodes[v[1]],
-                    self.nodes[v[2]],
-                    self.nodes[v[3]],
-                ]) / 6.0
+                tet_volume6([self.nodes[v[0]], self.nodes[v[1]], self.nodes[v[2]], self.nodes[v[3]]]) / 6.0
             })
             .sum()
     }
     /// Area of the corner triangle of facet `f` (reference configuration).
     pub fn facet_area(&self, f: usize) -> f64 {
         let v = &self.facets[f].nodes;
-        let n = cross(
-            sub(self.nodes[v[1]], self.nodes[v[0]]),
-            sub(self.nodes[v[2]], self.nodes[v[0]]),
-        );
+        let n = cross(sub(self.nodes[v[1]], self.nodes[v[0]]), sub(self.nodes[v[2]], self.nodes[v[0]]));
         0.5 * dot(n, n).sqrt()
     }
 }

@@ -49,12 +49,8 @@ impl NewmarkConstants {
 
     /// History vectors: (a0 u + a2 v + a3 a, a1 u + a4 v + a5 a), to be multiplied by M and C.
     pub fn history(&self, u: &[f64], v: &[f64], a: &[f64]) -> (Vec<f64>, Vec<f64>) {
-        let hm = (0..u.len())
-            .map(|i| self.a0 * u[i] + self.a2 * v[i] + self.a3 * a[i])
-            .collect();
-        let hc = (0..u.len())
-            .map(|i| self.a1 * u[i] + self.a4 * v[i] + self.a5 * a[i])
-            .collect();
+        let hm = (0..u.len()).map(|i| self.a0 * u[i] + self.a2 * v[i] + self.a3 * a[i]).collect();
+        let hc = (0..u.len()).map(|i| self.a1 * u[i] + self.a4 * v[i] + self.a5 * a[i]).collect();
         (hm, hc)
     }
 
@@ -82,11 +78,7 @@ pub struct RayleighDamping {
 
 impl RayleighDamping {
     /// No damping.
-    pub const NONE: RayleighDamping = RayleighDamping {
-        alpha: 0.0,
-        beta: 0.0,
-        factor: 1.0,
-    };
+    pub const NONE: RayleighDamping = RayleighDamping { alpha: 0.0, beta: 0.0, factor: 1.0 };
     /// Modal damping ratio ζ(ω) = factor·(α/(2ω) + βω/2).
     pub fn damping_ratio(&self, omega: f64) -> f64 {
         self.factor * (self.alpha / (2.0 * omega) + self.beta * omega / 2.0)

@@ -68,10 +68,7 @@ pub fn tri_rule(n: usize) -> Vec<QuadPoint<2>> {
     let mut out = Vec::with_capacity(n * n);
     for &(u, wu) in &g {
         for &(v, wv) in &g {
-            out.push(QuadPoint {
-                xi: [u, v * (1.0 - u)],
-                w: wu * wv * (1.0 - u),
-            });
+            out.push(QuadPoint { xi: [u, v * (1.0 - u)], w: wu * wv * (1.0 - u) });
         }
     }
     out

@@ -10,9 +10,7 @@
 //! Each step iterates detection → solve until the active set changes by at most
 //! `ContactConfig::active_set_tolerance` (fraction) or `max_active_set_iterations` is reached.
 
-use crate::assembly::{
-    assemble, body_force_load, dot_slice, facet_normal_load, AssembledSystem, Material,
-};
+use crate::assembly::{assemble, body_force_load, dot_slice, facet_normal_load, AssembledSystem, Material};
 use crate::bc::{compile_constraints, CompiledConstraints, NodeConstraint, RampSchedule};
 use crate::contact::{detect, ContactConfig, ContactSide, ContactTerm};
 use crate::error::{FemError, RunError};
@@ -212,9 +210,7 @@ impl<'p> Engine<'p> {
     fn factor(&mut self, a: &SymCsc, step: usize) -> Result<CholeskyFactor, FemError> {
         let t0 = Instant::now();
         let f = CholeskyFactor::factor(a).map_err(|e| match e {
-            FactorError::NotPositiveDefinite(pivot) => {
-                FemError::NotPositiveDefinite { step, pivot }
-            }
+            FactorError::NotPositiveDefinite(pivot) => FemError::NotPositiveDefinite { step, pivot },
             FactorError::Other(reason) => FemError::Factorisation { step, reason },
         });
         self.factor_seconds += t0.elapsed().as_secs_f64();
@@ -225,11 +221,7 @@ impl<'p> Engine<'p> {
     /// Which constrained dofs are active at time t.
     fn active_mask(&self, t: f64) -> Vec<bool> {
         let released = self.problem.ramp.released(t, self.tol);
-        self.constraints
-            .ramped
-            .iter()
-            .map(|&r| !(r && released))
-            .collect()
+        self.constraints.ramped.iter().map(|&r| !(r && released)).collect()
     }
 
     fn ensure_reduced(&mut self, mask: Vec<bool>, step: usize) -> Result<(), FemError> {
@@ -259,21 +251,9 @@ impl<'p> Engine<'p> {
         let _ = step;
         let (factor, precond) = match &self.options.linear_solver {
             LinearSolver::Cholesky => (None, None),
-            LinearSolver::Cg { preconditioner, .. } => {
-                (None, Some(PreconditionerOp::new(*preconditioner, &a_ff)))
-            }
+            LinearSolver::Cg { preconditioner, .. } => (None, Some(PreconditionerOp::new(*preconditioner, &a_ff))),
         };
-        self.reduced = Some((
-            mask,
-            ReducedSystem {
-                free_map,
-                free,
-                a_ff,
-                factor,
-                factor_has_contact: false,
-                precond,
-            },
-        ));
+        self.reduced = Some((mask, ReducedSystem { free_map, free, a_ff, factor, factor_has_contact: false, precond }));
         Ok(())
     }
 
@@ -332,9 +312,8 @@ impl<'p> Engine<'p> {
         let mut result = Ok(());
         for it in 0..cfg.max_active_set_iterations.max(1) {
             let u = assemble_full(&x);
-            let cur: Vec<[f64; 3]> = (0..reference.len())
-                .map(|i| [0, 1, 2].map(|k| reference[i][k] + u[3 * i + k]))
-                .collect();
+            let cur: Vec<[f64; 3]> =
+                (0..reference.len()).map(|i| [0, 1, 2].map(|k| reference[i][k] + u[3 * i + k])).collect();
             // Widening the search with the previous penetration was tried; with the legacy P0067 loads
             // (|u| > 50 mm) it picks up far-side facets and runs away, so the radius stays fixed.
             let det = detect(&sides, reference, &cur, &cfg, cfg.search_radius);
@@ -347,8 +326,7 @@ impl<'p> Engine<'p> {
             if it > 0 {
                 if let Some(prev) = &prev_active {
                     let changed = symmetric_difference(prev, &active);
-                    let allowed = (cfg.active_set_tolerance * active.len().max(prev.len()) as f64)
-                        .floor() as usize
+                    let allowed = (cfg.active_set_tolerance * active.len().max(prev.len()) as f64).floor() as usize
                         + usize::from(cfg.active_set_tolerance > 0.0);
                     if changed <= allowed {
                         break;
@@ -482,12 +460,7 @@ impl<'p> Engine<'p> {
                 red.factor_has_contact = has_contact;
                 Ok(out.iterations)
             }
-            LinearSolver::Cg {
-                max_iterations,
-                abs_tolerance,
-                rel_tolerance,
-                ..
-            } => {
+            LinearSolver::Cg { max_iterations, abs_tolerance, rel_tolerance, .. } => {
                 let p = red.precond.as_ref().unwrap();
                 let out = pcg(
                     &op,
@@ -610,16 +583,9 @@ impl Loads {
             }
             point_unit.push(f);
         }
-        let body = if problem.body_force != [0.0; 3] {
-            body_force_load(mesh, problem.body_force)
-        } else {
-            vec![0.0; n]
-        };
-        Ok(Loads {
-            pressure_unit,
-            point_unit,
-            body,
-        })
+        let body =
+            if problem.body_force != [0.0; 3] { body_force_load(mesh, problem.body_force) } else { vec![0.0; n] };
+        Ok(Loads { pressure_unit, point_unit, body })
     }
 
     fn at(&self, problem: &Problem, t: f64) -> Vec<f64> {
@@ -651,11 +617,7 @@ pub fn external_load(problem: &Problem, t: f64) -> Result<Vec<f64>, FemError> {
 
 fn check_finite(u: &[f64], step: usize, time: f64) -> Result<(), FemError> {
     if let Some(i) = u.iter().position(|v| !v.is_finite()) {
-        return Err(FemError::NonFinite {
-            step,
-            time,
-            node: i / 3,
-        });
+        return Err(FemError::NonFinite { step, time, node: i / 3 });
     }
     Ok(())
 }
@@ -696,65 +658,41 @@ pub fn run<E: std::error::Error + 'static>(
     if dynamic && !(problem.material.density > 0.0) {
         return Err(FemError::InvalidConfig {
             key: "density",
-            reason: format!(
-                "dynamic analysis needs a positive density, got {}",
-                problem.material.density
-            ),
+            reason: format!("dynamic analysis needs a positive density, got {}", problem.material.density),
         }
         .into());
     }
-    for (what, v) in [
-        ("initial_displacement", &options.initial_displacement),
-        ("initial_velocity", &options.initial_velocity),
-    ] {
+    for (what, v) in
+        [("initial_displacement", &options.initial_displacement), ("initial_velocity", &options.initial_velocity)]
+    {
         if let Some(v) = v {
             if v.len() != mesh.n_nodes() {
-                return Err(FemError::LengthMismatch {
-                    what,
-                    got: v.len(),
-                    expected: mesh.n_nodes(),
-                }
-                .into());
+                return Err(FemError::LengthMismatch { what, got: v.len(), expected: mesh.n_nodes() }.into());
             }
         }
     }
     let t_asm = Instant::now();
-    let lumped = matches!(
-        analysis,
-        Analysis::Dynamic {
-            lumped_mass: true,
-            ..
-        }
-    );
-    let AssembledSystem {
-        stiffness, mass, ..
-    } = assemble(mesh, &problem.material, lumped);
+    let lumped = matches!(analysis, Analysis::Dynamic { lumped_mass: true, .. });
+    let AssembledSystem { stiffness, mass, .. } = assemble(mesh, &problem.material, lumped);
     let loads = Loads::new(problem)?;
     let assembly_seconds = t_asm.elapsed().as_secs_f64();
     let constraints = compile_constraints(&problem.constraints, mesh.n_nodes())?;
     let merged = constraints.merged_duplicates;
     let (nm, damping) = match analysis {
-        Analysis::Dynamic { dt, damping, .. } => {
-            (Some(NewmarkConstants::average_acceleration(*dt)), *damping)
-        }
+        Analysis::Dynamic { dt, damping, .. } => (Some(NewmarkConstants::average_acceleration(*dt)), *damping),
         _ => (None, RayleighDamping::NONE),
     };
     let a_full = match nm {
         Some(c) => {
             let (df, al, be) = (damping.factor, damping.alpha, damping.beta);
-            stiffness.combine(&[
-                (1.0 + c.a1 * df * be, &stiffness),
-                (c.a0 + c.a1 * df * al, &mass),
-            ])
+            stiffness.combine(&[(1.0 + c.a1 * df * be, &stiffness), (c.a0 + c.a1 * df * al, &mass)])
         }
         None => stiffness.clone(),
     };
-    let sides = problem.contact.as_ref().map(|c| {
-        [
-            ContactSide::new(mesh, &c.materials_a),
-            ContactSide::new(mesh, &c.materials_b),
-        ]
-    });
+    let sides = problem
+        .contact
+        .as_ref()
+        .map(|c| [ContactSide::new(mesh, &c.materials_a), ContactSide::new(mesh, &c.materials_b)]);
     let _ = sides.as_ref().map(|s| s[0].total_area());
     let mut eng = Engine {
         problem,
@@ -829,16 +767,7 @@ pub fn run<E: std::error::Error + 'static>(
                 check_finite(&un, step, t)?;
                 u = un;
                 if is_output(step) {
-                    emit(
-                        &mut on_output,
-                        step,
-                        t,
-                        &u,
-                        None,
-                        rep,
-                        its,
-                        eng.factorisations,
-                    )?;
+                    emit(&mut on_output, step, t, &u, None, rep, its, eng.factorisations)?;
                 }
                 on_progress(step, *steps);
             }
@@ -871,10 +800,8 @@ pub fn run<E: std::error::Error + 'static>(
                     stiffness.mul_vec(&v, &mut kv);
                     let mut mv = vec![0.0; n];
                     mass.mul_vec(&v, &mut mv);
-                    let mut r: Vec<f64> = free
-                        .iter()
-                        .map(|&d| f0[d] - ku[d] - df * (al * mv[d] + be * kv[d]))
-                        .collect();
+                    let mut r: Vec<f64> =
+                        free.iter().map(|&d| f0[d] - ku[d] - df * (al * mv[d] + be * kv[d])).collect();
                     if r.iter().any(|x| *x != 0.0) {
                         let mff = mass.principal_submatrix(&map, free.len());
                         let fm = eng.factor(&mff, 0)?;
@@ -887,16 +814,7 @@ pub fn run<E: std::error::Error + 'static>(
                 }
             }
             if is_output(0) {
-                emit(
-                    &mut on_output,
-                    0,
-                    0.0,
-                    &u,
-                    Some(&v),
-                    ContactReport::default(),
-                    0,
-                    eng.factorisations,
-                )?;
+                emit(&mut on_output, 0, 0.0, &u, Some(&v), ContactReport::default(), 0, eng.factorisations)?;
             }
             on_progress(0, *steps);
             let mut tmp1 = vec![0.0; n];
@@ -918,16 +836,7 @@ pub fn run<E: std::error::Error + 'static>(
                 check_finite(&un, step, t)?;
                 c.finish_step(&mut u, &mut v, &mut a, &un);
                 if is_output(step) {
-                    emit(
-                        &mut on_output,
-                        step,
-                        t,
-                        &u,
-                        Some(&v),
-                        rep,
-                        its,
-                        eng.factorisations,
-                    )?;
+                    emit(&mut on_output, step, t, &u, Some(&v), rep, its, eng.factorisations)?;
                 }
                 on_progress(step, *steps);
             }
@@ -948,18 +857,8 @@ pub fn run<E: std::error::Error + 'static>(
 }
 
 /// Convenience: a static solve at `time`, returning the displacement per node.
-pub fn solve_static(
-    problem: &Problem,
-    time: f64,
-    options: &RunOptions,
-) -> Result<Vec<[f64; 3]>, FemError> {
-    let r = run::<std::convert::Infallible>(
-        problem,
-        &Analysis::Static { time },
-        options,
-        |_| Ok(()),
-        |_, _| {},
-    );
+pub fn solve_static(problem: &Problem, time: f64, options: &RunOptions) -> Result<Vec<[f64; 3]>, FemError> {
+    let r = run::<std::convert::Infallible>(problem, &Analysis::Static { time }, options, |_| Ok(()), |_, _| {});
     match r {
         Ok(s) => Ok(s.displacement),
         Err(RunError::Fem(e)) => Err(e),

@@ -63,16 +63,7 @@ impl BlockPattern {
             }
         }
         let nnz = row_idx.len();
-        BlockPattern {
-            node_ptr,
-            node_adj,
-            template: SymCsc {
-                n,
-                col_ptr,
-                row_idx,
-                val: vec![0.0; nnz],
-            },
-        }
+        BlockPattern { node_ptr, node_adj, template: SymCsc { n, col_ptr, row_idx, val: vec![0.0; nnz] } }
     }
 
     /// Position in `val` of entry (row dof `3·i + r`, column dof `3·j + c`); `i` must be adjacent to `j`.
@@ -109,12 +100,7 @@ impl SymCsc {
 
     /// Diagonal matrix.
     pub fn diagonal(d: &[f64]) -> SymCsc {
-        SymCsc {
-            n: d.len(),
-            col_ptr: (0..=d.len()).collect(),
-            row_idx: (0..d.len()).collect(),
-            val: d.to_vec(),
-        }
+        SymCsc { n: d.len(), col_ptr: (0..=d.len()).collect(), row_idx: (0..d.len()).collect(), val: d.to_vec() }
     }
 
     /// `y = A x` (parallel over rows; each row is summed in a fixed order, so the result is deterministic).
@@ -196,12 +182,7 @@ impl SymCsc {
             }
             col_ptr.push(row_idx.len());
         }
-        SymCsc {
-            n: n_new,
-            col_ptr,
-            row_idx,
-            val,
-        }
+        SymCsc { n: n_new, col_ptr, row_idx, val }
     }
 
     /// `self + E` where `E` is given as entries `(row, col, value)` (both triangles must be listed);
@@ -219,11 +200,7 @@ impl SymCsc {
             let mut k = self.col_ptr[j];
             let kend = self.col_ptr[j + 1];
             while k < kend || (q < e.len() && e[q].1 == j) {
-                let take_old = if q < e.len() && e[q].1 == j {
-                    k < kend && self.row_idx[k] <= e[q].0
-                } else {
-                    true
-                };
+                let take_old = if q < e.len() && e[q].1 == j { k < kend && self.row_idx[k] <= e[q].0 } else { true };
                 let (r, mut v) = if take_old {
                     let r = self.row_idx[k];
                     k += 1;
@@ -240,11 +217,6 @@ impl SymCsc {
             }
             col_ptr.push(row_idx.len());
         }
-        SymCsc {
-            n: self.n,
-            col_ptr,
-            row_idx,
-            val,
-        }
+        SymCsc { n: self.n, col_ptr, row_idx, val }
     }
 }

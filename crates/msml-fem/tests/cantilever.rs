@@ -18,10 +18,9 @@ fn consts() -> (f64, f64, f64) {
 /// Timoshenko's solution (clamped at x = 0, shear +P at x = L), y ∈ [−D/2, D/2].
 fn exact(x: f64, y: f64) -> [f64; 2] {
     let (e, nu, i) = consts();
-    let ux =
-        -P * y / (6.0 * e * i) * ((6.0 * L - 3.0 * x) * x + (2.0 + nu) * (y * y - D * D / 4.0));
-    let uy = P / (6.0 * e * i)
-        * (3.0 * nu * y * y * (L - x) + (4.0 + 5.0 * nu) * D * D * x / 4.0 + (3.0 * L - x) * x * x);
+    let ux = -P * y / (6.0 * e * i) * ((6.0 * L - 3.0 * x) * x + (2.0 + nu) * (y * y - D * D / 4.0));
+    let uy =
+        P / (6.0 * e * i) * (3.0 * nu * y * y * (L - x) + (4.0 + 5.0 * nu) * D * D * x / 4.0 + (3.0 * L - x) * x * x);
     [ux, uy]
 }
 
@@ -42,13 +41,9 @@ fn cantilever_problem(order: ElementOrder, ny: usize) -> Problem {
     for (i, p) in problem.mesh.nodes().iter().enumerate() {
         if p[0].abs() < 1e-9 {
             let e = exact(0.0, p[1]);
-            problem
-                .constraints
-                .push(NodeConstraint::fixed_value(i, [e[0], e[1], 0.0]));
+            problem.constraints.push(NodeConstraint::fixed_value(i, [e[0], e[1], 0.0]));
         } else {
-            problem
-                .constraints
-                .push(NodeConstraint::component(i, 2, 0.0));
+            problem.constraints.push(NodeConstraint::component(i, 2, 0.0));
         }
     }
     // Consistent nodal loads of the parabolic shear τ = P/(2I)(D²/4 − y²) on the x = L facets.
@@ -58,10 +53,9 @@ fn cantilever_problem(order: ElementOrder, ny: usize) -> Problem {
         let x: Vec<[f64; 3]> = f.nodes.iter().map(|&v| problem.mesh.nodes()[v]).collect();
         for q in tri_rule(4) {
             let (nshape, dn): (Vec<f64>, Vec<[f64; 2]>) = match order {
-                ElementOrder::P1 => (
-                    vec![1.0 - q.xi[0] - q.xi[1], q.xi[0], q.xi[1]],
-                    vec![[-1.0, -1.0], [1.0, 0.0], [0.0, 1.0]],
-                ),
+                ElementOrder::P1 => {
+                    (vec![1.0 - q.xi[0] - q.xi[1], q.xi[0], q.xi[1]], vec![[-1.0, -1.0], [1.0, 0.0], [0.0, 1.0]])
+                }
                 ElementOrder::P2 => {
                     let (n, d) = assembly::p2_tri_shape(q.xi);
                     (n.to_vec(), d.to_vec())
@@ -77,11 +71,7 @@ fn cantilever_problem(order: ElementOrder, ny: usize) -> Problem {
                     t2[k] += dn[j][1] * xj[k];
                 }
             }
-            let c = [
-                t1[1] * t2[2] - t1[2] * t2[1],
-                t1[2] * t2[0] - t1[0] * t2[2],
-                t1[0] * t2[1] - t1[1] * t2[0],
-            ];
+            let c = [t1[1] * t2[2] - t1[2] * t2[1], t1[2] * t2[0] - t1[0] * t2[2], t1[0] * t2[1] - t1[1] * t2[0]];
             let da = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt() * q.w;
             let tau = P / (2.0 * inertia) * (D * D / 4.0 - pos[1] * pos[1]);
             for (j, &v) in f.nodes.iter().enumerate() {
@@ -140,10 +130,7 @@ fn cantilever_p1_rate_and_p2_within_one_percent() {
     let u = solve_static(&pr, 1.0, &RunOptions::default()).unwrap();
     let t = tip(&pr, &u);
     let e = (t - exact_tip).abs() / exact_tip;
-    println!(
-        "P2 cantilever 4 elements through D: tip {t:.6e} (err {:.4}%)",
-        100.0 * e
-    );
+    println!("P2 cantilever 4 elements through D: tip {t:.6e} (err {:.4}%)", 100.0 * e);
     assert!(e <= 0.01);
 }
 

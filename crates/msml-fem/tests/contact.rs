@@ -5,11 +5,7 @@ mod common;
 use msml_fem::*;
 
 /// Lower block [0,1]²×[0,1] (n_low cells) and upper block [0,1]²×[1+gap, 2+gap] (n_up cells).
-fn two_blocks(
-    n_low: usize,
-    n_up: usize,
-    gap: f64,
-) -> (Vec<[f64; 3]>, Vec<[usize; 4]>, Vec<([usize; 3], i32)>) {
+fn two_blocks(n_low: usize, n_up: usize, gap: f64) -> (Vec<[f64; 3]>, Vec<[usize; 4]>, Vec<([usize; 3], i32)>) {
     let lo = generate::box_mesh([n_low; 3], [1.0; 3]);
     let up = generate::mapped_box([n_up; 3], [1.0; 3], |p| [p[0], p[1], p[2] + 1.0 + gap]);
     let mut facets = lo.facets(|c, n| ((c[2] - 1.0).abs() < 1e-9 && n[2] > 0.5).then_some(17));
@@ -47,25 +43,16 @@ fn blocks_problem_n(n_low: usize, n_up: usize, penalty: f64, p: f64, gap: f64) -
     for (i, x) in problem.mesh.nodes().iter().enumerate() {
         // Rollers: symmetry planes x = 0 and y = 0 for both blocks, lower block on z = 0.
         if x[0].abs() < 1e-9 {
-            problem
-                .constraints
-                .push(NodeConstraint::component(i, 0, 0.0));
+            problem.constraints.push(NodeConstraint::component(i, 0, 0.0));
         }
         if x[1].abs() < 1e-9 {
-            problem
-                .constraints
-                .push(NodeConstraint::component(i, 1, 0.0));
+            problem.constraints.push(NodeConstraint::component(i, 1, 0.0));
         }
         if x[2].abs() < 1e-9 {
-            problem
-                .constraints
-                .push(NodeConstraint::component(i, 2, 0.0));
+            problem.constraints.push(NodeConstraint::component(i, 2, 0.0));
         }
     }
-    problem.pressures.push(PressureLoad {
-        materials: vec![20],
-        profile: TimeProfile::constant(p),
-    });
+    problem.pressures.push(PressureLoad { materials: vec![20], profile: TimeProfile::constant(p) });
     problem.contact = Some(ContactConfig::new(vec![17], vec![18], penalty, 0.2));
     problem
 }
@@ -89,35 +76,17 @@ fn pressed_blocks_transmit_the_load_with_penalty_gap() {
     let u = &s.displacement;
     // Reaction at the lower block's base equals the applied force p·A = 10.
     let r = common::reactions(&problem, u, 1.0);
-    let base: f64 = problem
-        .mesh
-        .nodes()
-        .iter()
-        .enumerate()
-        .filter(|(_, x)| x[2].abs() < 1e-9)
-        .map(|(i, _)| r[3 * i + 2])
-        .sum();
+    let base: f64 =
+        problem.mesh.nodes().iter().enumerate().filter(|(_, x)| x[2].abs() < 1e-9).map(|(i, _)| r[3 * i + 2]).sum();
     println!(
         "blocks: reaction {base:.9} (applied {p}), contact force {:.9}, area {:.6}, max penetration {:.6e} (p/ε = {:.1e}), {} active terms, {} active-set iterations",
         report.normal_force, report.area, report.max_penetration, p / eps, report.active_terms, report.iterations
     );
     assert!((base - p).abs() <= 1e-6 * p, "reaction {base}");
-    assert!(
-        (report.normal_force - p).abs() <= 1e-6 * p,
-        "contact force {}",
-        report.normal_force
-    );
-    assert!(
-        (report.area - 1.0).abs() < 1e-9,
-        "coaptation area {}",
-        report.area
-    );
+    assert!((report.normal_force - p).abs() <= 1e-6 * p, "contact force {}", report.normal_force);
+    assert!((report.area - 1.0).abs() < 1e-9, "coaptation area {}", report.area);
     // Node-to-segment on a non-matching interface: the mean gap is p/ε_N, the local one varies.
-    assert!(
-        (report.mean_penetration - p / eps).abs() <= 0.02 * p / eps,
-        "mean gap {}",
-        report.mean_penetration
-    );
+    assert!((report.mean_penetration - p / eps).abs() <= 0.02 * p / eps, "mean gap {}", report.mean_penetration);
     assert!(report.max_penetration <= 1.5 * p / eps);
     // Uniform compression: σ_zz = −p, so the upper block top moves by the elastic shortening of both
     // blocks (2·p/E_oed with lateral rollers? no: lateral expansion is free → uniaxial: ΔL = p L/E) plus
@@ -174,18 +143,10 @@ fn separated_blocks_do_not_interact_and_penalty_convergence() {
     // With an initial gap larger than the elastic motion, no contact term is active. The upper block is
     // then held only by its rollers in x and y, so pin it at the top instead of loading it.
     let mut problem = blocks_problem(1e5, 0.0, 0.5);
-    let top: Vec<usize> = problem
-        .mesh
-        .nodes()
-        .iter()
-        .enumerate()
-        .filter(|(_, x)| (x[2] - 2.5).abs() < 1e-9)
-        .map(|(i, _)| i)
-        .collect();
+    let top: Vec<usize> =
+        problem.mesh.nodes().iter().enumerate().filter(|(_, x)| (x[2] - 2.5).abs() < 1e-9).map(|(i, _)| i).collect();
     for &i in &top {
-        problem
-            .constraints
-            .push(NodeConstraint::fixed_value(i, [0.0, 0.0, -0.1]));
+        problem.constraints.push(NodeConstraint::fixed_value(i, [0.0, 0.0, -0.1]));
     }
     let mut report = ContactReport::default();
     run(
@@ -263,9 +224,6 @@ fn dynamic_contact_reuses_the_factor() {
     );
     assert_eq!(areas.len(), 11);
     let (_, area, force) = areas[10];
-    assert!(
-        (area - 1.0).abs() < 1e-9 && (force - 10.0).abs() < 1e-6,
-        "{area} {force}"
-    );
+    assert!((area - 1.0).abs() < 1e-9 && (force - 10.0).abs() < 1e-6, "{area} {force}");
     assert!(s.factorisations <= 3, "{} factorisations", s.factorisations);
 }

@@ -6,8 +6,7 @@ const A: f64 = 1.0;
 const B: f64 = 2.0;
 
 fn exact_ur(r: f64, nu: f64) -> f64 {
-    A.powi(3) / (B.powi(3) - A.powi(3))
-        * ((1.0 - 2.0 * nu) * r + (1.0 + nu) * B.powi(3) / (2.0 * r * r))
+    A.powi(3) / (B.powi(3) - A.powi(3)) * ((1.0 - 2.0 * nu) * r + (1.0 + nu) * B.powi(3) / (2.0 * r * r))
 }
 
 /// Mean radial displacement at the inner and outer surface nodes.
@@ -24,11 +23,7 @@ fn lame(order: ElementOrder, n_surface: usize, n_radial: usize, nu: f64) -> (f64
         mesh = mesh.elevate_p2_with(|p, q| {
             let rp = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
             let rq = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
-            let d = [
-                p[0] / rp + q[0] / rq,
-                p[1] / rp + q[1] / rq,
-                p[2] / rp + q[2] / rq,
-            ];
+            let d = [p[0] / rp + q[0] / rq, p[1] / rp + q[1] / rq, p[2] / rp + q[2] / rq];
             let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
             let r = 0.5 * (rp + rq);
             [r * d[0] / l, r * d[1] / l, r * d[2] / l]
@@ -38,16 +33,11 @@ fn lame(order: ElementOrder, n_surface: usize, n_radial: usize, nu: f64) -> (f64
     for (i, p) in problem.mesh.nodes().iter().enumerate() {
         for k in 0..3 {
             if p[k].abs() < 1e-12 {
-                problem
-                    .constraints
-                    .push(NodeConstraint::component(i, k, 0.0));
+                problem.constraints.push(NodeConstraint::component(i, k, 0.0));
             }
         }
     }
-    problem.pressures.push(PressureLoad {
-        materials: vec![1],
-        profile: TimeProfile::constant(1.0),
-    });
+    problem.pressures.push(PressureLoad { materials: vec![1], profile: TimeProfile::constant(1.0) });
     let u = solve_static(&problem, 1.0, &RunOptions::default()).unwrap();
     let (mut ia, mut na, mut ib, mut nb) = (0.0, 0, 0.0, 0);
     for (i, p) in problem.mesh.nodes().iter().enumerate() {
@@ -79,8 +69,12 @@ fn lame_p1_converges_at_second_order() {
         let (ua, ub, ndof) = lame(ElementOrder::P1, ns, nr, 0.3);
         let ea = (ua - 0.8).abs() / 0.8;
         let eb = (ub - 0.3).abs() / 0.3;
-        println!("P1 Lamé ν=0.3 h≈{:.3} ({ndof} dofs): u_r(a) = {ua:.6} (err {:.3}%), u_r(b) = {ub:.6} (err {:.3}%)",
-            (B - A) / nr as f64, 100.0 * ea, 100.0 * eb);
+        println!(
+            "P1 Lamé ν=0.3 h≈{:.3} ({ndof} dofs): u_r(a) = {ua:.6} (err {:.3}%), u_r(b) = {ub:.6} (err {:.3}%)",
+            (B - A) / nr as f64,
+            100.0 * ea,
+            100.0 * eb
+        );
         errs.push(ea);
     }
     let rate1 = (errs[0] / errs[1]).log2();
@@ -116,9 +110,6 @@ fn lame_p2_locking_regime_nu_0_488() {
     assert!(ea <= 0.005 && eb <= 0.005);
     // P1 on the same vertices locks visibly (recorded, must under-predict).
     let (ua1, _, _) = lame(ElementOrder::P1, 8, 5, 0.488);
-    println!(
-        "P1 Lamé ν=0.488 same mesh: u_r(a) = {ua1:.6} ({:.2}%)",
-        100.0 * (ua1 - 0.853714) / 0.853714
-    );
+    println!("P1 Lamé ν=0.488 same mesh: u_r(a) = {ua1:.6} ({:.2}%)", 100.0 * (ua1 - 0.853714) / 0.853714);
     assert!(ua1 < ua);
 }

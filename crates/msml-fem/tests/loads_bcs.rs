@@ -14,11 +14,7 @@ fn pressure_units_and_scaling() {
         period: None,
         unit_to_kpa: MMHG_TO_KPA,
     };
-    assert!(
-        (one.value(0.5) - 0.133322).abs() < 1e-15,
-        "1 mmHg → {} kPa",
-        one.value(0.5)
-    );
+    assert!((one.value(0.5) - 0.133322).abs() < 1e-15, "1 mmHg → {} kPa", one.value(0.5));
     // Pulse: doubling the scale doubles the peak, zero gives zero everywhere (the original gave 120).
     let p1 = TimeProfile::legacy_pulse_mmhg(0.25, 3.0, 0.0, 10.0);
     let p2 = TimeProfile::legacy_pulse_mmhg(0.25, 6.0, 0.0, 10.0);
@@ -69,17 +65,11 @@ fn pressure_resultant_is_p_times_area_p1_and_p2() {
         }
         let mut problem = Problem::new(mesh, Material::from_young_poisson(1.0, 0.3, 1.0));
         for scale in [1.0, 2.0, 0.0] {
-            problem.pressures = vec![PressureLoad {
-                materials: vec![20],
-                profile: TimeProfile::constant(5.0 * scale),
-            }];
+            problem.pressures = vec![PressureLoad { materials: vec![20], profile: TimeProfile::constant(5.0 * scale) }];
             let f = external_load(&problem, 0.0).unwrap();
             let fz: f64 = f.chunks(3).map(|c| c[2]).sum();
             let fx: f64 = f.chunks(3).map(|c| c[0].abs() + c[1].abs()).sum();
-            assert!(
-                (fz + 5.0 * scale * 6.0).abs() < 1e-12,
-                "{order:?}: resultant {fz}"
-            );
+            assert!((fz + 5.0 * scale * 6.0).abs() < 1e-12, "{order:?}: resultant {fz}");
             assert!(fx < 1e-12);
         }
     }
@@ -96,30 +86,14 @@ fn dirichlet_on_nodes_maps_points_and_reports_conflicts() {
     assert_eq!(m[0].distance, 0.0);
     assert!((m[1].distance - 0.01).abs() < 1e-12);
     // Identical duplicates merge; conflicting ones are an error naming the node.
-    let dup = [
-        NodeConstraint::ramped(7, [1.0, 2.0, 3.0]),
-        NodeConstraint::ramped(7, [1.0, 2.0, 3.0]),
-    ];
-    assert_eq!(
-        compile_constraints(&dup, mesh.n_nodes())
-            .unwrap()
-            .merged_duplicates,
-        3
-    );
-    let bad = [
-        NodeConstraint::ramped(7, [1.0, 2.0, 3.0]),
-        NodeConstraint::ramped(7, [1.0, 2.5, 3.0]),
-    ];
+    let dup = [NodeConstraint::ramped(7, [1.0, 2.0, 3.0]), NodeConstraint::ramped(7, [1.0, 2.0, 3.0])];
+    assert_eq!(compile_constraints(&dup, mesh.n_nodes()).unwrap().merged_duplicates, 3);
+    let bad = [NodeConstraint::ramped(7, [1.0, 2.0, 3.0]), NodeConstraint::ramped(7, [1.0, 2.5, 3.0])];
     let e = compile_constraints(&bad, mesh.n_nodes()).unwrap_err();
     assert_eq!(e.code(), "FEM004");
     assert!(e.to_string().contains("node 7 component 1"), "{e}");
     let oob = [NodeConstraint::fixed(10_000)];
-    assert_eq!(
-        compile_constraints(&oob, mesh.n_nodes())
-            .unwrap_err()
-            .code(),
-        "FEM001"
-    );
+    assert_eq!(compile_constraints(&oob, mesh.n_nodes()).unwrap_err().code(), "FEM001");
     // Only the constrained vertex moves by exactly d (no facet-wide smearing).
     let mut problem = Problem::new(mesh, Material::from_young_poisson(10.0, 0.3, 1.0));
     for (i, p) in problem.mesh.nodes().iter().enumerate() {
@@ -128,9 +102,7 @@ fn dirichlet_on_nodes_maps_points_and_reports_conflicts() {
         }
     }
     let top = m[0].node;
-    problem
-        .constraints
-        .push(NodeConstraint::ramped(top, [0.1, -0.2, 0.3]));
+    problem.constraints.push(NodeConstraint::ramped(top, [0.1, -0.2, 0.3]));
     let u = solve_static(&problem, 1.0, &RunOptions::default()).unwrap();
     assert_eq!(u[top], [0.1, -0.2, 0.3]);
     // Facet mapping: barycentric weights reproduce the point.
@@ -143,16 +115,8 @@ fn dirichlet_on_nodes_maps_points_and_reports_conflicts() {
     assert!((dist - 0.1).abs() < 1e-12);
     if let PointTarget::Facet { facet, weights } = target {
         let nodes = &mesh2.facets()[facet].nodes;
-        let p: Vec<f64> = (0..3)
-            .map(|k| {
-                (0..3)
-                    .map(|m| weights[m] * mesh2.nodes()[nodes[m]][k])
-                    .sum()
-            })
-            .collect();
-        assert!(
-            (p[0] - 0.3).abs() < 1e-12 && (p[1] - 0.2).abs() < 1e-12 && (p[2] - 1.0).abs() < 1e-12
-        );
+        let p: Vec<f64> = (0..3).map(|k| (0..3).map(|m| weights[m] * mesh2.nodes()[nodes[m]][k]).sum()).collect();
+        assert!((p[0] - 0.3).abs() < 1e-12 && (p[1] - 0.2).abs() < 1e-12 && (p[2] - 1.0).abs() < 1e-12);
     } else {
         panic!("expected a facet target");
     }
@@ -167,33 +131,20 @@ fn ramp_problem(release: bool) -> Problem {
             problem.constraints.push(NodeConstraint::fixed(i));
         }
         if (p[0] - 2.0).abs() < 1e-12 {
-            problem
-                .constraints
-                .push(NodeConstraint::ramped(i, [0.2, 0.0, 0.0]));
+            problem.constraints.push(NodeConstraint::ramped(i, [0.2, 0.0, 0.0]));
         }
     }
-    problem.ramp = RampSchedule {
-        duration: 1.0,
-        release_after: release,
-    };
+    problem.ramp = RampSchedule { duration: 1.0, release_after: release };
     problem
 }
 
 fn end_displacement(problem: &Problem, dt: f64, steps: usize) -> Vec<(usize, f64, f64, usize)> {
     let mut out = Vec::new();
-    let end = problem
-        .mesh
-        .nodes()
-        .iter()
-        .position(|p| (p[0] - 2.0).abs() < 1e-12)
-        .unwrap();
+    let end = problem.mesh.nodes().iter().position(|p| (p[0] - 2.0).abs() < 1e-12).unwrap();
     run(
         problem,
         &Analysis::QuasiStatic { dt, steps },
-        &RunOptions {
-            output_every: 1,
-            ..Default::default()
-        },
+        &RunOptions { output_every: 1, ..Default::default() },
         |st: &StepState| {
             out.push((st.step, st.time, st.displacement[end][0], st.factorisations));
             Ok::<(), std::io::Error>(())
@@ -215,10 +166,7 @@ fn ramp_hold_release_and_no_exact_float_equality() {
     // Released after t = 1.0: no load remains, the body springs back; fixed constraints stay.
     assert!((rel[10].2 - 0.2).abs() < 1e-12, "still held at t = 1.0");
     assert!(rel[11].2.abs() < 1e-12, "released at t = 1.1");
-    assert_eq!(
-        rel[15].3, 2,
-        "one factorisation before and one after the release"
-    );
+    assert_eq!(rel[15].3, 2, "one factorisation before and one after the release");
     // Δt = 0.1 and 0.1000000000000001 take identical step decisions.
     let rel2 = end_displacement(&ramp_problem(true), 0.1000000000000001, 15);
     for (a, b) in rel.iter().zip(&rel2) {
@@ -227,10 +175,7 @@ fn ramp_hold_release_and_no_exact_float_equality() {
         assert!((a.2 - b.2).abs() <= 1e-12, "{a:?} vs {b:?}");
     }
     // A step that lands a hair above 1.0 by rounding still counts as the end of the ramp.
-    let r = RampSchedule {
-        duration: 1.0,
-        release_after: true,
-    };
+    let r = RampSchedule { duration: 1.0, release_after: true };
     assert!(!r.released(10.0 * 0.1000000000000001, 1e-10));
     assert_eq!(r.factor(0.9999999999999999, 1e-10), 1.0);
 }
@@ -245,17 +190,10 @@ fn output_every_x_steps_including_step_zero() {
         &Analysis::Dynamic {
             dt: 0.05,
             steps: 20,
-            damping: RayleighDamping {
-                alpha: 0.5,
-                beta: 0.5,
-                factor: 1.0,
-            },
+            damping: RayleighDamping { alpha: 0.5, beta: 0.5, factor: 1.0 },
             lumped_mass: false,
         },
-        &RunOptions {
-            output_every: 5,
-            ..Default::default()
-        },
+        &RunOptions { output_every: 5, ..Default::default() },
         |st: &StepState| {
             steps.push(st.step);
             assert!(st.velocity.is_some());
@@ -270,10 +208,7 @@ fn output_every_x_steps_including_step_zero() {
     let r = run(
         &problem,
         &Analysis::QuasiStatic { dt: 0.1, steps: 5 },
-        &RunOptions {
-            output_every: 1,
-            ..Default::default()
-        },
+        &RunOptions { output_every: 1, ..Default::default() },
         |st: &StepState| {
             if st.step == 3 {
                 Err(std::io::Error::other("disk full"))
@@ -318,35 +253,19 @@ fn non_finite_load_is_an_error_naming_the_step() {
     }
     // Unconstrained static problem: not positive definite, reported with its code.
     let g = generate::box_mesh([1, 1, 1], [1.0; 3]);
-    let free = Problem::new(
-        FemMesh::new_p1(&g.nodes, &g.tets, &[]).unwrap(),
-        Material::from_young_poisson(1.0, 0.3, 1.0),
-    );
+    let free =
+        Problem::new(FemMesh::new_p1(&g.nodes, &g.tets, &[]).unwrap(), Material::from_young_poisson(1.0, 0.3, 1.0));
     let e = solve_static(&free, 0.0, &RunOptions::default()).unwrap_err();
     assert!(matches!(e.code(), "FEM006" | "FEM008"), "{e}");
     // Bad mesh input.
-    assert_eq!(
-        FemMesh::new_p1(&g.nodes, &[[0, 1, 2, 99]], &[])
-            .unwrap_err()
-            .code(),
-        "FEM001"
-    );
+    assert_eq!(FemMesh::new_p1(&g.nodes, &[[0, 1, 2, 99]], &[]).unwrap_err().code(), "FEM001");
     let t0 = g.tets[0];
     let other = (0..8).find(|v| !t0.contains(v)).unwrap();
+    assert_eq!(FemMesh::new_p1(&g.nodes, &[t0], &[([t0[0], t0[1], other], 3)]).unwrap_err().code(), "FEM003");
     assert_eq!(
-        FemMesh::new_p1(&g.nodes, &[t0], &[([t0[0], t0[1], other], 3)])
+        FemMesh::new_p1(&[[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 1.0, 0.0]], &[[0, 1, 2, 3]], &[])
             .unwrap_err()
             .code(),
-        "FEM003"
-    );
-    assert_eq!(
-        FemMesh::new_p1(
-            &[[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
-            &[[0, 1, 2, 3]],
-            &[]
-        )
-        .unwrap_err()
-        .code(),
         "FEM002"
     );
 }
@@ -356,9 +275,7 @@ fn results_identical_for_any_thread_count() {
     let mut problem = ramp_problem(false);
     let g = generate::box_mesh([6, 3, 3], [2.0, 1.0, 1.0]);
     let facets = g.facets(|c, n| ((c[2] - 1.0).abs() < 1e-9 && n[2] > 0.5).then_some(20));
-    problem.mesh = FemMesh::new_p1(&g.nodes, &g.tets, &facets)
-        .unwrap()
-        .elevate_p2();
+    problem.mesh = FemMesh::new_p1(&g.nodes, &g.tets, &facets).unwrap().elevate_p2();
     problem.constraints = problem
         .mesh
         .nodes()
@@ -367,52 +284,29 @@ fn results_identical_for_any_thread_count() {
         .filter(|(_, p)| p[0].abs() < 1e-12)
         .map(|(i, _)| NodeConstraint::fixed(i))
         .collect();
-    problem.pressures.push(PressureLoad {
-        materials: vec![20],
-        profile: TimeProfile::legacy_pulse_mmhg(0.25, 3.0, 0.0, 10.0),
-    });
+    problem
+        .pressures
+        .push(PressureLoad { materials: vec![20], profile: TimeProfile::legacy_pulse_mmhg(0.25, 3.0, 0.0, 10.0) });
     let an = Analysis::Dynamic {
         dt: 0.05,
         steps: 10,
-        damping: RayleighDamping {
-            alpha: 0.5,
-            beta: 0.5,
-            factor: 1.0,
-        },
+        damping: RayleighDamping { alpha: 0.5, beta: 0.5, factor: 1.0 },
         lumped_mass: false,
     };
     let go = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            run(
-                &problem,
-                &an,
-                &RunOptions::default(),
-                common::no_output,
-                |_, _| {},
-            )
-            .unwrap()
-            .displacement
-        })
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| run(&problem, &an, &RunOptions::default(), common::no_output, |_, _| {}).unwrap().displacement)
     };
     let a = go(1);
     let b = go(2);
-    assert!(
-        a.iter().zip(&b).all(|(x, y)| x == y),
-        "bitwise identical results"
-    );
+    assert!(a.iter().zip(&b).all(|(x, y)| x == y), "bitwise identical results");
     assert!(a.iter().any(|u| u[2] != 0.0));
 }
 
 #[test]
 fn p2_elevation_is_deterministic_and_counts_match() {
     let g = generate::box_mesh([2, 2, 2], [1.0; 3]);
-    let m = FemMesh::new_p1(&g.nodes, &g.tets, &g.facets(|_, _| Some(1)))
-        .unwrap()
-        .elevate_p2();
+    let m = FemMesh::new_p1(&g.nodes, &g.tets, &g.facets(|_, _| Some(1))).unwrap().elevate_p2();
     // Edges of a Kuhn box: V + E nodes.
     assert_eq!(m.n_vertices(), 27);
     assert_eq!(m.n_nodes(), 27 + m.edges().len());
@@ -441,11 +335,7 @@ fn quadrature_rules_are_exact() {
                 for c in 0..=(deg as u32 - a - b) {
                     let q: f64 = rule
                         .iter()
-                        .map(|p| {
-                            p.w * p.xi[0].powi(a as i32)
-                                * p.xi[1].powi(b as i32)
-                                * p.xi[2].powi(c as i32)
-                        })
+                        .map(|p| p.w * p.xi[0].powi(a as i32) * p.xi[1].powi(b as i32) * p.xi[2].powi(c as i32))
                         .sum();
                     let exact = fact(a) * fact(b) * fact(c) / fact(a + b + c + 3);
                     assert!((q - exact).abs() < 1e-14, "tet n={n} x^{a}y^{b}z^{c}");
@@ -456,10 +346,7 @@ fn quadrature_rules_are_exact() {
         let deg = 2 * n - 2;
         for a in 0..=deg as u32 {
             for b in 0..=(deg as u32 - a) {
-                let q: f64 = rule
-                    .iter()
-                    .map(|p| p.w * p.xi[0].powi(a as i32) * p.xi[1].powi(b as i32))
-                    .sum();
+                let q: f64 = rule.iter().map(|p| p.w * p.xi[0].powi(a as i32) * p.xi[1].powi(b as i32)).sum();
                 let exact = fact(a) * fact(b) / fact(a + b + 2);
                 assert!((q - exact).abs() < 1e-14, "tri n={n} x^{a}y^{b}");
             }

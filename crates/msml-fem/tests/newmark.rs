@@ -37,11 +37,7 @@ fn sdof_energy_conserved_and_period_elongation_matches_formula() {
     for (wdt, want) in [(0.1, 1.000833), (0.5, 1.020497), (1.0, 1.078405)] {
         let (u, v) = sdof(1.0, 0.0, 1.0, wdt, 1000, 1.0);
         let e0 = 0.5;
-        let drift = u
-            .iter()
-            .zip(&v)
-            .map(|(u, v)| ((0.5 * v * v + 0.5 * u * u) - e0).abs() / e0)
-            .fold(0.0, f64::max);
+        let drift = u.iter().zip(&v).map(|(u, v)| ((0.5 * v * v + 0.5 * u * u) - e0).abs() / e0).fold(0.0, f64::max);
         // u_n = A cos(θ n + φ) exactly ⇒ u_{n+1} + u_{n−1} = 2 cos θ u_n; least-squares estimate of cos θ.
         let (mut num, mut den) = (0.0, 0.0);
         for n in 1..u.len() - 1 {
@@ -59,25 +55,14 @@ fn sdof_energy_conserved_and_period_elongation_matches_formula() {
 
 #[test]
 fn rayleigh_sdof_amplitude_ratio() {
-    let damping = RayleighDamping {
-        alpha: 0.5,
-        beta: 0.5,
-        factor: 1.0,
-    };
+    let damping = RayleighDamping { alpha: 0.5, beta: 0.5, factor: 1.0 };
     let zeta = damping.damping_ratio(1.0);
     assert!((zeta - 0.5).abs() < 1e-15);
     let wd = (1.0 - zeta * zeta).sqrt();
     assert!((wd - 0.866025).abs() < 1e-6);
     let td = 2.0 * std::f64::consts::PI / wd;
     let dt = 0.01;
-    let (u, v) = sdof(
-        1.0,
-        damping.factor * (damping.alpha + damping.beta),
-        1.0,
-        dt,
-        2000,
-        1.0,
-    );
+    let (u, v) = sdof(1.0, damping.factor * (damping.alpha + damping.beta), 1.0, dt, 2000, 1.0);
     // Exact free decay u(t) = e^{−ζt}(cos ω_d t + ζ/ω_d sin ω_d t): u(T_d)/u(0) = e^{−2πζ/√(1−ζ²)}.
     // Cubic Hermite interpolation of the discrete solution at T_d.
     let n = (td / dt).floor() as usize;
@@ -110,23 +95,11 @@ fn mesh_energy_conserved_undamped_over_1000_steps() {
         let problem = block_problem(order);
         let sys = assemble(&problem.mesh, &problem.material, false);
         // Smooth initial displacement (bending-like), free vibration without constraints.
-        let u0: Vec<[f64; 3]> = problem
-            .mesh
-            .nodes()
-            .iter()
-            .map(|p| [0.0, 0.0, 0.01 * (p[0] / 4.0).powi(2) + 0.003 * p[1]])
-            .collect();
-        let opts = RunOptions {
-            initial_displacement: Some(u0),
-            ..Default::default()
-        };
+        let u0: Vec<[f64; 3]> =
+            problem.mesh.nodes().iter().map(|p| [0.0, 0.0, 0.01 * (p[0] / 4.0).powi(2) + 0.003 * p[1]]).collect();
+        let opts = RunOptions { initial_displacement: Some(u0), ..Default::default() };
         let mut energies = Vec::new();
-        let an = Analysis::Dynamic {
-            dt: 0.02,
-            steps: 1000,
-            damping: RayleighDamping::NONE,
-            lumped_mass: false,
-        };
+        let an = Analysis::Dynamic { dt: 0.02, steps: 1000, damping: RayleighDamping::NONE, lumped_mass: false };
         run(
             &problem,
             &an,
@@ -144,14 +117,8 @@ fn mesh_energy_conserved_undamped_over_1000_steps() {
         )
         .unwrap();
         let e0 = energies[0];
-        let drift = energies
-            .iter()
-            .map(|e| (e - e0).abs() / e0)
-            .fold(0.0, f64::max);
-        println!(
-            "{order:?} mesh free vibration: {} states, energy {e0:.6e}, max rel drift {drift:e}",
-            energies.len()
-        );
+        let drift = energies.iter().map(|e| (e - e0).abs() / e0).fold(0.0, f64::max);
+        println!("{order:?} mesh free vibration: {} states, energy {e0:.6e}, max rel drift {drift:e}", energies.len());
         assert_eq!(energies.len(), 1001);
         assert!(drift <= 1e-10);
     }
@@ -167,42 +134,19 @@ fn damped_constant_load_converges_to_static_solution() {
             problem.constraints.push(NodeConstraint::fixed(i));
         }
     }
-    problem.pressures.push(PressureLoad {
-        materials: vec![20],
-        profile: TimeProfile::constant(1.0),
-    });
+    problem.pressures.push(PressureLoad { materials: vec![20], profile: TimeProfile::constant(1.0) });
     let u_static = common::run_static(&problem);
     let tip_static = u_static.iter().map(|u| u[2]).fold(0.0, f64::min);
     // Average acceleration has no numerical dissipation at high frequency: stiffness-proportional
     // damping of a mode with β ω² Δt ≫ 1 decays only like |1 − 4/(βω²Δt)| per step, so the runs are
     // long (the mesh is small, so this is cheap).
-    for (alpha, beta, dt, steps) in [
-        (0.5, 0.5, 0.05, 3000),
-        (2.0, 0.1, 0.1, 1500),
-        (0.1, 1.0, 0.02, 5000),
-        (0.5, 0.5, 0.1, 2500),
-    ] {
-        let an = Analysis::Dynamic {
-            dt,
-            steps,
-            damping: RayleighDamping {
-                alpha,
-                beta,
-                factor: 1.0,
-            },
-            lumped_mass: false,
-        };
-        let s = run(
-            &problem,
-            &an,
-            &RunOptions {
-                output_every: 0,
-                ..Default::default()
-            },
-            common::no_output,
-            |_, _| {},
-        )
-        .unwrap();
+    for (alpha, beta, dt, steps) in
+        [(0.5, 0.5, 0.05, 3000), (2.0, 0.1, 0.1, 1500), (0.1, 1.0, 0.02, 5000), (0.5, 0.5, 0.1, 2500)]
+    {
+        let an =
+            Analysis::Dynamic { dt, steps, damping: RayleighDamping { alpha, beta, factor: 1.0 }, lumped_mass: false };
+        let s = run(&problem, &an, &RunOptions { output_every: 0, ..Default::default() }, common::no_output, |_, _| {})
+            .unwrap();
         let res = common::free_residual(&problem, &s.displacement, 1.0);
         let tip = s.displacement.iter().map(|u| u[2]).fold(0.0, f64::min);
         println!("α={alpha} β={beta} Δt={dt}: ‖Ku∞ − f‖/‖f‖ = {res:e}, tip {tip:.6e} vs static {tip_static:.6e}; {} factorisation(s)", s.factorisations);

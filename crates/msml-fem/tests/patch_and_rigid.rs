@@ -60,11 +60,7 @@ fn patch_mesh() -> (Vec<[f64; 3]>, Vec<[usize; 4]>) {
                 let l = [i, j, k];
                 let mut g = l;
                 // Along `axis`, local 0/1 runs from the cube face (side 0) or inner face (side 1).
-                let on_cube = if side == 0 {
-                    l[axis] == 0
-                } else {
-                    l[axis] == 1
-                };
+                let on_cube = if side == 0 { l[axis] == 0 } else { l[axis] == 1 };
                 g[axis] = side;
                 if on_cube {
                     c(g[0], g[1], g[2])
@@ -74,14 +70,7 @@ fn patch_mesh() -> (Vec<[f64; 3]>, Vec<[usize; 4]>) {
             }));
         }
     }
-    let faces: [[usize; 4]; 6] = [
-        [0, 1, 3, 2],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 3, 7, 6],
-        [0, 2, 6, 4],
-        [1, 3, 7, 5],
-    ];
+    let faces: [[usize; 4]; 6] = [[0, 1, 3, 2], [4, 5, 7, 6], [0, 1, 5, 4], [2, 3, 7, 6], [0, 2, 6, 4], [1, 3, 7, 5]];
     let mut face_centre: BTreeMap<[usize; 4], usize> = BTreeMap::new();
     let mut tets = Vec::new();
     for h in &hexes {
@@ -117,11 +106,7 @@ fn patch_mesh() -> (Vec<[f64; 3]>, Vec<[usize; 4]>) {
 
 fn exact(p: [f64; 3]) -> [f64; 3] {
     let [x, y, z] = p;
-    [
-        1e-3 * (2.0 * x + y + z) / 2.0,
-        1e-3 * (x + 2.0 * y + z) / 2.0,
-        1e-3 * (x + y + 2.0 * z) / 2.0,
-    ]
+    [1e-3 * (2.0 * x + y + z) / 2.0, 1e-3 * (x + 2.0 * y + z) / 2.0, 1e-3 * (x + y + 2.0 * z) / 2.0]
 }
 
 fn on_cube_boundary(p: [f64; 3]) -> bool {
@@ -131,26 +116,16 @@ fn on_cube_boundary(p: [f64; 3]) -> bool {
 fn patch_case(order: ElementOrder) {
     let (nodes, tets) = patch_mesh();
     let mut mesh = FemMesh::new_p1(&nodes, &tets, &[]).expect("patch mesh");
-    assert!(
-        (mesh.volume() - 1.0).abs() < 1e-12,
-        "patch mesh volume {}",
-        mesh.volume()
-    );
+    assert!((mesh.volume() - 1.0).abs() < 1e-12, "patch mesh volume {}", mesh.volume());
     if order == ElementOrder::P2 {
         mesh = mesh.elevate_p2();
     }
-    let material = Material {
-        lambda: 4e5,
-        mu: 4e5,
-        density: 1.0,
-    };
+    let material = Material { lambda: 4e5, mu: 4e5, density: 1.0 };
     let mut problem = Problem::new(mesh, material);
     let mut interior = Vec::new();
     for (i, p) in problem.mesh.nodes().iter().enumerate() {
         if on_cube_boundary(*p) {
-            problem
-                .constraints
-                .push(NodeConstraint::fixed_value(i, exact(*p)));
+            problem.constraints.push(NodeConstraint::fixed_value(i, exact(*p)));
         } else {
             interior.push(i);
         }
@@ -160,18 +135,11 @@ fn patch_case(order: ElementOrder) {
     for &i in &interior {
         let e = exact(problem.mesh.nodes()[i]);
         let n = (e[0].powi(2) + e[1].powi(2) + e[2].powi(2)).sqrt();
-        let d =
-            ((u[i][0] - e[0]).powi(2) + (u[i][1] - e[1]).powi(2) + (u[i][2] - e[2]).powi(2)).sqrt();
+        let d = ((u[i][0] - e[0]).powi(2) + (u[i][1] - e[1]).powi(2) + (u[i][2] - e[2]).powi(2)).sqrt();
         max_rel = max_rel.max(d / n);
     }
-    println!(
-        "{order:?} patch: {} interior nodes, max rel error {max_rel:e}",
-        interior.len()
-    );
-    assert!(
-        max_rel <= 1e-10,
-        "{order:?}: interior displacement error {max_rel:e}"
-    );
+    println!("{order:?} patch: {} interior nodes, max rel error {max_rel:e}", interior.len());
+    assert!(max_rel <= 1e-10, "{order:?}: interior displacement error {max_rel:e}");
     let flat: Vec<f64> = u.iter().flatten().copied().collect();
     let stress = centroid_stress(&problem.mesh, &problem.material, &flat);
     let want = [2000.0, 2000.0, 2000.0, 400.0, 400.0, 400.0];
@@ -221,24 +189,16 @@ fn rigid_translation_has_zero_strain_energy() {
         let flat: Vec<f64> = u.iter().flatten().copied().collect();
         for ui in &u {
             for k in 0..3 {
-                assert!(
-                    (ui[k] - d[k]).abs() < 1e-10,
-                    "{order:?}: node displacement {ui:?}"
-                );
+                assert!((ui[k] - d[k]).abs() < 1e-10, "{order:?}: node displacement {ui:?}");
             }
         }
         let sys = assemble(&problem.mesh, &problem.material, false);
         let energy = strain_energy(&sys.stiffness, &flat);
-        let scale = problem.material.young()
-            * problem.mesh.volume()
-            * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        let scale = problem.material.young() * problem.mesh.volume() * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
         println!("{order:?} rigid translation: strain energy {energy:e} (scale {scale:e})");
         assert!(energy.abs() <= 1e-12 * scale);
         let stress = centroid_stress(&problem.mesh, &problem.material, &flat);
         let smax = stress.iter().flatten().fold(0.0f64, |m, s| m.max(s.abs()));
-        assert!(
-            smax <= 1e-8 * problem.material.young(),
-            "{order:?}: stress {smax:e}"
-        );
+        assert!(smax <= 1e-8 * problem.material.young(), "{order:?}: stress {smax:e}");
     }
 }

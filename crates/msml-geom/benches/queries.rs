@@ -11,10 +11,7 @@ use msml_geom::query::{PointIndex, SurfaceLocator, WindingNumber};
 use msml_geom::topology::tet_boundary;
 use msml_geom::{TriSurface, P3};
 
-const SHARED: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mitral/P0067"
-);
+const SHARED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/mitral/P0067");
 const N: usize = 100_000;
 
 /// SplitMix64: deterministic query points.
@@ -41,11 +38,7 @@ fn bbox_points(s: &[P3], pad: f64, n: usize, seed: u64) -> Vec<P3> {
     let mut r = Rng(seed);
     (0..n)
         .map(|_| {
-            P3::new(
-                lo[0] + (hi[0] - lo[0]) * r.f(),
-                lo[1] + (hi[1] - lo[1]) * r.f(),
-                lo[2] + (hi[2] - lo[2]) * r.f(),
-            )
+            P3::new(lo[0] + (hi[0] - lo[0]) * r.f(), lo[1] + (hi[1] - lo[1]) * r.f(), lo[2] + (hi[2] - lo[2]) * r.f())
         })
         .collect()
 }
@@ -60,11 +53,7 @@ fn wavy_sphere(n: usize) -> TriSurface {
         for j in 0..n {
             let ph = std::f64::consts::TAU * j as f64 / n as f64;
             let rr = r(th, ph);
-            pts.push(P3::new(
-                rr * th.sin() * ph.cos(),
-                rr * th.sin() * ph.sin(),
-                rr * th.cos(),
-            ));
+            pts.push(P3::new(rr * th.sin() * ph.cos(), rr * th.sin() * ph.sin(), rr * th.cos()));
         }
     }
     pts.push(P3::new(0.0, 0.0, -r(std::f64::consts::PI, 0.0)));
@@ -81,11 +70,7 @@ fn wavy_sphere(n: usize) -> TriSurface {
             tris.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
         }
     }
-    TriSurface {
-        points: pts,
-        triangles: tris,
-        ..Default::default()
-    }
+    TriSurface { points: pts, triangles: tris, ..Default::default() }
 }
 
 /// Points within ±`d` mm of random surface vertices (where voxel and mesh-node queries actually fall).
@@ -94,11 +79,7 @@ fn near_surface(s: &TriSurface, d: f64, n: usize, seed: u64) -> Vec<P3> {
     (0..n)
         .map(|_| {
             let p = s.points[((r.f() * s.points.len() as f64) as usize).min(s.points.len() - 1)];
-            P3::new(
-                p.x + d * (2.0 * r.f() - 1.0),
-                p.y + d * (2.0 * r.f() - 1.0),
-                p.z + d * (2.0 * r.f() - 1.0),
-            )
+            P3::new(p.x + d * (2.0 * r.f() - 1.0), p.y + d * (2.0 * r.f() - 1.0), p.z + d * (2.0 * r.f() - 1.0))
         })
         .collect()
 }
@@ -139,24 +120,14 @@ fn closest_case(case: &str, s: &TriSurface, qs: &[P3]) {
     let build = t.elapsed().as_secs_f64() * 1e3;
     let (hits, wall, cpu) = timed(|| loc.closest_points(qs));
     std::hint::black_box(&hits);
-    row(
-        case,
-        &format!("{} tris", s.triangles.len()),
-        build,
-        qs.len(),
-        wall,
-        cpu,
-    );
+    row(case, &format!("{} tris", s.triangles.len()), build, qs.len(), wall, cpu);
 }
 
 fn main() {
     let threads = rayon::current_num_threads();
-    let seg = msml_geom::io::read_surface(Path::new(&format!("{SHARED}/segmentation.vtp")))
-        .expect("segmentation");
-    let cgal = msml_geom::io::read_tet_mesh(Path::new(&format!(
-        "{SHARED}/msml-reference/mvVolumeMesh3D_CGAL.vtk"
-    )))
-    .expect("CGAL mesh");
+    let seg = msml_geom::io::read_surface(Path::new(&format!("{SHARED}/segmentation.vtp"))).expect("segmentation");
+    let cgal = msml_geom::io::read_tet_mesh(Path::new(&format!("{SHARED}/msml-reference/mvVolumeMesh3D_CGAL.vtk")))
+        .expect("CGAL mesh");
     let cgal_surface = tet_boundary(&cgal).surface;
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     let load = load.split_whitespace().next().unwrap_or("?").to_string();
@@ -164,33 +135,17 @@ fn main() {
     println!();
     println!("| case | size | build [ms] | queries | wall [ms] | queries/s (wall) | CPU µs/query | queries/s on {threads} idle cores (from CPU time) |");
     println!("|---|---|---|---|---|---|---|---|");
-    closest_case(
-        "closest point: segmentation, random points in bbox+5 mm",
-        &seg,
-        &bbox_points(&seg.points, 5.0, N, 1),
-    );
+    closest_case("closest point: segmentation, random points in bbox+5 mm", &seg, &bbox_points(&seg.points, 5.0, N, 1));
     let nodes: Vec<P3> = (0..N).map(|i| cgal.points[i % cgal.points.len()]).collect();
-    closest_case(
-        "closest point: segmentation, CGAL mesh nodes (cycled)",
-        &seg,
-        &nodes,
-    );
+    closest_case("closest point: segmentation, CGAL mesh nodes (cycled)", &seg, &nodes);
     closest_case(
         "closest point: CGAL boundary surface, random points in bbox+5 mm",
         &cgal_surface,
         &bbox_points(&cgal_surface.points, 5.0, N, 2),
     );
-    closest_case(
-        "closest point: segmentation, within ±2 mm of its vertices",
-        &seg,
-        &near_surface(&seg, 2.0, N, 6),
-    );
+    closest_case("closest point: segmentation, within ±2 mm of its vertices", &seg, &near_surface(&seg, 2.0, N, 6));
     let big = wavy_sphere(548);
-    closest_case(
-        "closest point: 600k-triangle closed surface, within ±2 mm",
-        &big,
-        &near_surface(&big, 2.0, N, 3),
-    );
+    closest_case("closest point: 600k-triangle closed surface, within ±2 mm", &big, &near_surface(&big, 2.0, N, 3));
     closest_case(
         "closest point: 600k-triangle closed surface, random in bbox+5 mm",
         &big,
@@ -198,20 +153,13 @@ fn main() {
     );
 
     // k nearest (k = 8) on the segmentation points and the CGAL nodes.
-    for (case, pts) in [
-        ("8-NN: segmentation points", &seg.points),
-        ("8-NN: CGAL mesh nodes", &cgal.points),
-    ] {
+    for (case, pts) in [("8-NN: segmentation points", &seg.points), ("8-NN: CGAL mesh nodes", &cgal.points)] {
         let t = Instant::now();
         let idx = PointIndex::new(pts).expect("index");
         let build = t.elapsed().as_secs_f64() * 1e3;
         let qs = bbox_points(pts, 2.0, N, 4);
         use rayon::prelude::*;
-        let (r, wall, cpu) = timed(|| {
-            qs.par_iter()
-                .map(|q| idx.k_nearest(q, 8))
-                .collect::<Vec<_>>()
-        });
+        let (r, wall, cpu) = timed(|| qs.par_iter().map(|q| idx.k_nearest(q, 8)).collect::<Vec<_>>());
         std::hint::black_box(&r);
         row(case, &format!("{} points", pts.len()), build, N, wall, cpu);
     }

@@ -556,24 +556,10 @@ impl TriSurface {
             ..Default::default()
         };
         for v in &self.verts {
-            g.push_cell(
-                if v.len() == 1 {
-                    CellKind::Vertex
-                } else {
-                    CellKind::PolyVertex
-                },
-                v,
-            );
+            g.push_cell(if v.len() == 1 { CellKind::Vertex } else { CellKind::PolyVertex }, v);
         }
         for l in &self.lines {
-            g.push_cell(
-                if l.len() == 2 {
-                    CellKind::Line
-                } else {
-                    CellKind::PolyLine
-                },
-                l,
-            );
+            g.push_cell(if l.len() == 2 { CellKind::Line } else { CellKind::PolyLine }, l);
         }
         for t in &self.triangles {
             g.push_cell(CellKind::Triangle, t);
@@ -590,18 +576,11 @@ impl UnstructuredGrid {
         if self.kinds.is_empty() && self.offsets.len() <= 1 {
             // no cells; offsets may be [] or [0]
         } else if self.offsets.len() != self.kinds.len() + 1 {
-            return Err(format!(
-                "{} cells but {} offsets (need cells+1)",
-                self.kinds.len(),
-                self.offsets.len()
-            ));
+            return Err(format!("{} cells but {} offsets (need cells+1)", self.kinds.len(), self.offsets.len()));
         }
         if let Some(&last) = self.offsets.last() {
             if last != self.connectivity.len() {
-                return Err(format!(
-                    "last offset {last} != connectivity length {}",
-                    self.connectivity.len()
-                ));
+                return Err(format!("last offset {last} != connectivity length {}", self.connectivity.len()));
             }
         }
         for w in self.offsets.windows(2) {
@@ -609,15 +588,8 @@ impl UnstructuredGrid {
                 return Err("offsets decrease".into());
             }
         }
-        if let Some((i, &p)) = self
-            .connectivity
-            .iter()
-            .enumerate()
-            .find(|(_, &p)| p as usize >= n)
-        {
-            return Err(format!(
-                "connectivity entry {i} is point {p}, but there are only {n} points"
-            ));
+        if let Some((i, &p)) = self.connectivity.iter().enumerate().find(|(_, &p)| p as usize >= n) {
+            return Err(format!("connectivity entry {i} is point {p}, but there are only {n} points"));
         }
         check_attrs(&self.point_data, n, "point")?;
         check_attrs(&self.cell_data, self.kinds.len(), "cell")
@@ -637,11 +609,8 @@ impl UnstructuredGrid {
                 return Err(UnexpectedCell { index: i, kind: k });
             }
         }
-        let cell_data = if keep.len() == self.kinds.len() {
-            self.cell_data.clone()
-        } else {
-            self.cell_data.select_tuples(&keep)
-        };
+        let cell_data =
+            if keep.len() == self.kinds.len() { self.cell_data.clone() } else { self.cell_data.select_tuples(&keep) };
         Ok(TetMesh {
             points: self.points.clone(),
             tets,
@@ -687,13 +656,8 @@ impl UnstructuredGrid {
             }
         }
         let order: Vec<usize> = vi.into_iter().chain(li).chain(ti).collect();
-        let identity =
-            order.len() == self.kinds.len() && order.iter().enumerate().all(|(a, &b)| a == b);
-        s.cell_data = if identity {
-            self.cell_data.clone()
-        } else {
-            self.cell_data.select_tuples(&order)
-        };
+        let identity = order.len() == self.kinds.len() && order.iter().enumerate().all(|(a, &b)| a == b);
+        s.cell_data = if identity { self.cell_data.clone() } else { self.cell_data.select_tuples(&order) };
         Ok(s)
     }
 }

@@ -99,7 +99,8 @@ impl SeriesIndex {
     pub fn read(path: &Path) -> Result<SeriesIndex, SeriesError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| SeriesError::Io { path: path.to_path_buf(), message: e.to_string() })?;
-        serde_json::from_str(&text).map_err(|e| SeriesError::Format { path: path.to_path_buf(), message: e.to_string() })
+        serde_json::from_str(&text)
+            .map_err(|e| SeriesError::Format { path: path.to_path_buf(), message: e.to_string() })
     }
 
     /// Write the sidecar of the `.pvd` at `pvd`, atomically. (The `.pvd` itself and the completion marker are

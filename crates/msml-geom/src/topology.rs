@@ -49,11 +49,7 @@ impl EdgeMap {
         if !all.is_empty() {
             offsets.push(incident.len() as u32);
         }
-        EdgeMap {
-            edges,
-            offsets,
-            incident,
-        }
+        EdgeMap { edges, offsets, incident }
     }
 
     /// Number of unique edges.
@@ -78,18 +74,12 @@ impl EdgeMap {
 
     /// Edges with exactly one incident triangle (the surface boundary), sorted.
     pub fn boundary_edges(&self) -> Vec<[u32; 2]> {
-        (0..self.len())
-            .filter(|&e| self.triangles_of(e).len() == 1)
-            .map(|e| self.edges[e])
-            .collect()
+        (0..self.len()).filter(|&e| self.triangles_of(e).len() == 1).map(|e| self.edges[e]).collect()
     }
 
     /// Edges with more than two incident triangles, sorted.
     pub fn non_manifold_edges(&self) -> Vec<[u32; 2]> {
-        (0..self.len())
-            .filter(|&e| self.triangles_of(e).len() > 2)
-            .map(|e| self.edges[e])
-            .collect()
+        (0..self.len()).filter(|&e| self.triangles_of(e).len() > 2).map(|e| self.edges[e]).collect()
     }
 }
 
@@ -199,10 +189,7 @@ pub fn weld_vertices(points: &[P3], tol: f64) -> Result<Weld, QueryError> {
             new_to_old[c as usize] = i as u32;
         }
     }
-    Ok(Weld {
-        old_to_new,
-        new_to_old,
-    })
+    Ok(Weld { old_to_new, new_to_old })
 }
 
 /// Weld a surface's points (see [`weld_vertices`]) and re-index its triangles, lines and verts. Triangles that
@@ -212,20 +199,12 @@ pub fn weld_surface(s: &TriSurface, tol: f64) -> Result<(TriSurface, Weld), Quer
     let m = |v: &u32| w.old_to_new[*v as usize];
     let mut out = s.clone();
     out.points = w.new_to_old.iter().map(|&o| s.points[o as usize]).collect();
-    out.triangles = s
-        .triangles
-        .iter()
-        .map(|t| [m(&t[0]), m(&t[1]), m(&t[2])])
-        .collect();
+    out.triangles = s.triangles.iter().map(|t| [m(&t[0]), m(&t[1]), m(&t[2])]).collect();
     out.lines = s.lines.iter().map(|l| l.iter().map(m).collect()).collect();
     out.verts = s.verts.iter().map(|l| l.iter().map(m).collect()).collect();
     for a in &mut out.point_data.arrays {
         let c = a.components;
-        let idx: Vec<usize> = w
-            .new_to_old
-            .iter()
-            .flat_map(|&o| (0..c).map(move |k| o as usize * c + k))
-            .collect();
+        let idx: Vec<usize> = w.new_to_old.iter().flat_map(|&o| (0..c).map(move |k| o as usize * c + k)).collect();
         a.values = pick(&a.values, &idx);
     }
     Ok((out, w))
@@ -313,19 +292,12 @@ pub fn tet_boundary(mesh: &TetMesh) -> TetBoundary {
         }
     }
     let surface = TriSurface {
-        points: tet_vertex
-            .iter()
-            .map(|&v| mesh.points[v as usize])
-            .collect(),
+        points: tet_vertex.iter().map(|&v| mesh.points[v as usize]).collect(),
         triangles: tris.iter().map(|t| t.map(|v| used[v as usize])).collect(),
         coord_type: mesh.coord_type,
         ..Default::default()
     };
-    TetBoundary {
-        surface,
-        tet_vertex,
-        face_tet: bnd.iter().map(|b| b.0).collect(),
-    }
+    TetBoundary { surface, tet_vertex, face_tet: bnd.iter().map(|b| b.0).collect() }
 }
 
 /// Signed volume of a tet, `(b−a)×(c−a)·(d−a)/6` \[mm³\].
@@ -342,13 +314,7 @@ pub fn triangle_area(a: &P3, b: &P3, c: &P3) -> f64 {
 pub fn surface_area(s: &TriSurface) -> f64 {
     s.triangles
         .iter()
-        .map(|t| {
-            triangle_area(
-                &s.points[t[0] as usize],
-                &s.points[t[1] as usize],
-                &s.points[t[2] as usize],
-            )
-        })
+        .map(|t| triangle_area(&s.points[t[0] as usize], &s.points[t[1] as usize], &s.points[t[2] as usize]))
         .sum()
 }
 
@@ -398,12 +364,7 @@ pub fn edge_length_stats(s: &TriSurface) -> Option<EdgeLengthStats> {
         max = max.max(l);
         sum += l;
     }
-    Some(EdgeLengthStats {
-        count: em.len(),
-        min,
-        max,
-        mean: sum / em.len() as f64,
-    })
+    Some(EdgeLengthStats { count: em.len(), min, max, mean: sum / em.len() as f64 })
 }
 
 /// Shape measures of one tetrahedron.
@@ -424,10 +385,7 @@ pub fn tet_quality(p: &[P3; 4]) -> TetQuality {
     let volume = tet_signed_volume(p);
     // Unnormalised outward normals of the faces opposite each vertex (outward for positive volume).
     let s = if volume < 0.0 { -1.0 } else { 1.0 };
-    let n: Vec<_> = TET_FACES
-        .iter()
-        .map(|f| (p[f[1]] - p[f[0]]).cross(&(p[f[2]] - p[f[0]])) * s)
-        .collect();
+    let n: Vec<_> = TET_FACES.iter().map(|f| (p[f[1]] - p[f[0]]).cross(&(p[f[2]] - p[f[0]])) * s).collect();
     // Any two faces of a tet share an edge; their dihedral angle is π minus the angle between outward normals.
     let mut min_d = f64::INFINITY;
     let mut max_d = 0.0f64;
@@ -435,11 +393,7 @@ pub fn tet_quality(p: &[P3; 4]) -> TetQuality {
         for j in i + 1..4 {
             let (a, b) = (&n[i], &n[j]);
             let den = a.norm() * b.norm();
-            let ang = if den > 0.0 {
-                std::f64::consts::PI - (a.dot(b) / den).clamp(-1.0, 1.0).acos()
-            } else {
-                0.0
-            };
+            let ang = if den > 0.0 { std::f64::consts::PI - (a.dot(b) / den).clamp(-1.0, 1.0).acos() } else { 0.0 };
             min_d = min_d.min(ang);
             max_d = max_d.max(ang);
         }
@@ -448,14 +402,8 @@ pub fn tet_quality(p: &[P3; 4]) -> TetQuality {
     let b = p[2] - p[0];
     let c = p[3] - p[0];
     let det = a.dot(&b.cross(&c));
-    let num = b.cross(&c) * a.norm_squared()
-        + c.cross(&a) * b.norm_squared()
-        + a.cross(&b) * c.norm_squared();
-    let r = if det != 0.0 {
-        num.norm() / (2.0 * det.abs())
-    } else {
-        f64::INFINITY
-    };
+    let num = b.cross(&c) * a.norm_squared() + c.cross(&a) * b.norm_squared() + a.cross(&b) * c.norm_squared();
+    let r = if det != 0.0 { num.norm() / (2.0 * det.abs()) } else { f64::INFINITY };
     let mut lmin = f64::INFINITY;
     for i in 0..4 {
         for j in i + 1..4 {
@@ -472,8 +420,5 @@ pub fn tet_quality(p: &[P3; 4]) -> TetQuality {
 
 /// Quality of every tet (parallel, order-preserving).
 pub fn tet_mesh_quality(mesh: &TetMesh) -> Vec<TetQuality> {
-    mesh.tets
-        .par_iter()
-        .map(|t| tet_quality(&t.map(|v| mesh.points[v as usize])))
-        .collect()
+    mesh.tets.par_iter().map(|t| tet_quality(&t.map(|v| mesh.points[v as usize]))).collect()
 }

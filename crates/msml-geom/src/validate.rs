@@ -127,16 +127,10 @@ impl MeshReport {
         c
     }
     fn push(&mut self, code: &'static str, severity: Severity, entity: Entity, message: String) {
-        self.findings.push(Finding {
-            code,
-            severity,
-            entity,
-            message,
-        });
+        self.findings.push(Finding { code, severity, entity, message });
     }
     fn finish(mut self) -> Self {
-        self.findings
-            .sort_by(|a, b| a.code.cmp(b.code).then(a.entity.cmp(&b.entity)));
+        self.findings.sort_by(|a, b| a.code.cmp(b.code).then(a.entity.cmp(&b.entity)));
         self
     }
 }
@@ -158,10 +152,7 @@ impl fmt::Display for MeshReport {
         let mut i = 0;
         while i < self.findings.len() {
             let code = self.findings[i].code;
-            let j = i + self.findings[i..]
-                .iter()
-                .take_while(|x| x.code == code)
-                .count();
+            let j = i + self.findings[i..].iter().take_while(|x| x.code == code).count();
             let sev = match self.findings[i].severity {
                 Severity::Error => "error",
                 Severity::Warning => "warning",
@@ -187,45 +178,25 @@ fn finite(p: &P3) -> bool {
 fn check_points(r: &mut MeshReport, points: &[P3]) {
     for (i, p) in points.iter().enumerate() {
         if !finite(p) {
-            r.push(
-                "G101",
-                Severity::Error,
-                Entity::Point(i as u32),
-                format!("coordinate ({}, {}, {})", p.x, p.y, p.z),
-            );
+            r.push("G101", Severity::Error, Entity::Point(i as u32), format!("coordinate ({}, {}, {})", p.x, p.y, p.z));
         }
     }
 }
 
 /// Check index range and repeats of every cell; returns the cells that are safe for geometry.
-fn check_cells<const N: usize>(
-    r: &mut MeshReport,
-    cells: &[[u32; N]],
-    n: usize,
-    ent: fn(u32) -> Entity,
-) -> Vec<bool> {
+fn check_cells<const N: usize>(r: &mut MeshReport, cells: &[[u32; N]], n: usize, ent: fn(u32) -> Entity) -> Vec<bool> {
     cells
         .iter()
         .enumerate()
         .map(|(c, cell)| {
             if let Some(&bad) = cell.iter().find(|&&v| v as usize >= n) {
-                r.push(
-                    "G102",
-                    Severity::Error,
-                    ent(c as u32),
-                    format!("index {bad} ≥ {n} points"),
-                );
+                r.push("G102", Severity::Error, ent(c as u32), format!("index {bad} ≥ {n} points"));
                 return false;
             }
             let mut s = *cell;
             s.sort_unstable();
             if s.windows(2).any(|w| w[0] == w[1]) {
-                r.push(
-                    "G103",
-                    Severity::Error,
-                    ent(c as u32),
-                    format!("repeated vertex in {cell:?}"),
-                );
+                r.push("G103", Severity::Error, ent(c as u32), format!("repeated vertex in {cell:?}"));
                 return false;
             }
             true
@@ -242,12 +213,7 @@ fn check_unused(r: &mut MeshReport, n: usize, cells: impl Iterator<Item = u32>) 
     }
     for (i, u) in used.iter().enumerate() {
         if !u {
-            r.push(
-                "G112",
-                Severity::Info,
-                Entity::Point(i as u32),
-                "not used by any cell".into(),
-            );
+            r.push("G112", Severity::Info, Entity::Point(i as u32), "not used by any cell".into());
         }
     }
 }
@@ -260,11 +226,7 @@ pub const DEGENERATE_REL_TOL: f64 = 1e-12;
 pub fn validate_surface(s: &TriSurface) -> MeshReport {
     let mut r = MeshReport {
         kind: "surface",
-        stats: MeshStats {
-            points: s.points.len(),
-            cells: s.triangles.len(),
-            ..Default::default()
-        },
+        stats: MeshStats { points: s.points.len(), cells: s.triangles.len(), ..Default::default() },
         findings: Vec::new(),
     };
     check_points(&mut r, &s.points);
@@ -273,41 +235,21 @@ pub fn validate_surface(s: &TriSurface) -> MeshReport {
         return r.finish();
     }
     let ok = check_cells(&mut r, &s.triangles, s.points.len(), Entity::Triangle);
-    check_unused(
-        &mut r,
-        s.points.len(),
-        s.triangles.iter().flatten().copied(),
-    );
+    check_unused(&mut r, s.points.len(), s.triangles.iter().flatten().copied());
     for (t, tri) in s.triangles.iter().enumerate() {
         if !ok[t] {
             continue;
         }
         let [a, b, c] = tri.map(|v| s.points[v as usize]);
-        let l2 = (b - a)
-            .norm_squared()
-            .max((c - b).norm_squared())
-            .max((a - c).norm_squared());
+        let l2 = (b - a).norm_squared().max((c - b).norm_squared()).max((a - c).norm_squared());
         let area2 = (b - a).cross(&(c - a)).norm();
         if area2 <= DEGENERATE_REL_TOL * l2 && area2.is_finite() {
-            r.push(
-                "G104",
-                Severity::Error,
-                Entity::Triangle(t as u32),
-                format!("zero area, vertices {tri:?}"),
-            );
+            r.push("G104", Severity::Error, Entity::Triangle(t as u32), format!("zero area, vertices {tri:?}"));
         }
     }
     // Topology on the index-valid triangles only.
-    let good: Vec<[u32; 3]> = s
-        .triangles
-        .iter()
-        .zip(&ok)
-        .filter(|(_, &o)| o)
-        .map(|(t, _)| *t)
-        .collect();
-    let good_ids: Vec<u32> = (0..s.triangles.len() as u32)
-        .filter(|&t| ok[t as usize])
-        .collect();
+    let good: Vec<[u32; 3]> = s.triangles.iter().zip(&ok).filter(|(_, &o)| o).map(|(t, _)| *t).collect();
+    let good_ids: Vec<u32> = (0..s.triangles.len() as u32).filter(|&t| ok[t as usize]).collect();
     let em = EdgeMap::new(&good);
     let mut boundary = 0;
     let mut nonman = 0;
@@ -342,12 +284,7 @@ pub fn validate_surface(s: &TriSurface) -> MeshReport {
             _ => {
                 nonman += 1;
                 let ids: Vec<u32> = inc.iter().map(|&i| good_ids[i as usize]).collect();
-                r.push(
-                    "G106",
-                    Severity::Error,
-                    Entity::Edge(a, b),
-                    format!("{} triangles {:?}", inc.len(), ids),
-                );
+                r.push("G106", Severity::Error, Entity::Edge(a, b), format!("{} triangles {:?}", inc.len(), ids));
             }
         }
     }
@@ -358,19 +295,10 @@ pub fn validate_surface(s: &TriSurface) -> MeshReport {
             sizes[c as usize] += 1;
         }
         for (c, n) in sizes.iter().enumerate() {
-            r.push(
-                "G108",
-                Severity::Info,
-                Entity::Component(c as u32),
-                format!("{n} triangles"),
-            );
+            r.push("G108", Severity::Info, Entity::Component(c as u32), format!("{n} triangles"));
         }
     }
-    let sub = TriSurface {
-        points: s.points.clone(),
-        triangles: good,
-        ..Default::default()
-    };
+    let sub = TriSurface { points: s.points.clone(), triangles: good, ..Default::default() };
     let vol = surface_signed_volume(&sub);
     if boundary == 0 && nonman == 0 && vol < 0.0 {
         r.push(
@@ -392,11 +320,7 @@ pub fn validate_surface(s: &TriSurface) -> MeshReport {
 pub fn validate_tet_mesh(m: &TetMesh) -> MeshReport {
     let mut r = MeshReport {
         kind: "tet mesh",
-        stats: MeshStats {
-            points: m.points.len(),
-            cells: m.tets.len(),
-            ..Default::default()
-        },
+        stats: MeshStats { points: m.points.len(), cells: m.tets.len(), ..Default::default() },
         findings: Vec::new(),
     };
     check_points(&mut r, &m.points);
@@ -421,19 +345,9 @@ pub fn validate_tet_mesh(m: &TetMesh) -> MeshReport {
             }
         }
         if v.abs() <= DEGENERATE_REL_TOL * lmax.powi(3) {
-            r.push(
-                "G105",
-                Severity::Error,
-                Entity::Tet(t as u32),
-                format!("zero volume, vertices {tet:?}"),
-            );
+            r.push("G105", Severity::Error, Entity::Tet(t as u32), format!("zero volume, vertices {tet:?}"));
         } else if v < 0.0 {
-            r.push(
-                "G111",
-                Severity::Error,
-                Entity::Tet(t as u32),
-                format!("signed volume {v:.6e} < 0"),
-            );
+            r.push("G111", Severity::Error, Entity::Tet(t as u32), format!("signed volume {v:.6e} < 0"));
         }
     }
     // Faces: sorted keys; count tets per face.
@@ -471,12 +385,7 @@ pub fn validate_tet_mesh(m: &TetMesh) -> MeshReport {
             n => {
                 nonman += 1;
                 let f = faces[i].0;
-                r.push(
-                    "G106",
-                    Severity::Error,
-                    Entity::Tet(faces[i].1),
-                    format!("face {f:?} shared by {n} tets"),
-                );
+                r.push("G106", Severity::Error, Entity::Tet(faces[i].1), format!("face {f:?} shared by {n} tets"));
             }
         }
         i = j;
@@ -492,12 +401,7 @@ pub fn validate_tet_mesh(m: &TetMesh) -> MeshReport {
     let sizes: Vec<usize> = sizes.into_iter().filter(|&n| n > 0).collect();
     if sizes.len() > 1 {
         for (n, size) in sizes.iter().enumerate() {
-            r.push(
-                "G108",
-                Severity::Info,
-                Entity::Component(n as u32),
-                format!("{size} tets"),
-            );
+            r.push("G108", Severity::Info, Entity::Component(n as u32), format!("{size} tets"));
         }
     }
     r.stats.boundary = boundary;

@@ -13,31 +13,19 @@ fn err(bytes: &[u8], f: Format) -> GeomError {
     match io::read_from_bytes_named(bytes, f, Path::new("bad/segmentation.vtp")) {
         Ok(d) => panic!("accepted bad input as {}", d.kind_name()),
         Err(e) => {
-            assert!(
-                e.to_string().starts_with("bad/segmentation.vtp"),
-                "error must name the file: {e}"
-            );
+            assert!(e.to_string().starts_with("bad/segmentation.vtp"), "error must name the file: {e}");
             e
         }
     }
 }
 
 fn small_grid() -> UnstructuredGrid {
-    let mut g = UnstructuredGrid {
-        offsets: vec![0],
-        ..Default::default()
-    };
-    g.points = (0..6)
-        .map(|i| P3::new(i as f64, (i * i) as f64, 0.5))
-        .collect();
+    let mut g = UnstructuredGrid { offsets: vec![0], ..Default::default() };
+    g.points = (0..6).map(|i| P3::new(i as f64, (i * i) as f64, 0.5)).collect();
     g.push_cell(CellKind::Tetra, &[0, 1, 2, 3]);
     g.push_cell(CellKind::Triangle, &[3, 4, 5]);
-    g.point_data
-        .arrays
-        .push(DataArray::int32("VertexIDs", vec![0, 1, 2, 3, 4, 5]));
-    g.cell_data
-        .arrays
-        .push(DataArray::int32("MaterialIds", vec![10, 17]));
+    g.point_data.arrays.push(DataArray::int32("VertexIDs", vec![0, 1, 2, 3, 4, 5]));
+    g.cell_data.arrays.push(DataArray::int32("MaterialIds", vec![10, 17]));
     g
 }
 
@@ -48,39 +36,18 @@ fn xml(g: &UnstructuredGrid, o: &WriteOptions) -> Vec<u8> {
 #[test]
 fn truncated_files() {
     let g = small_grid();
-    for o in [
-        WriteOptions::default(),
-        WriteOptions::ascii(),
-        WriteOptions::with_encoding(Encoding::AppendedRaw),
-    ] {
+    for o in [WriteOptions::default(), WriteOptions::ascii(), WriteOptions::with_encoding(Encoding::AppendedRaw)] {
         let b = xml(&g, &o);
         let e = err(&b[..b.len() / 2], Format::Vtu);
-        assert!(
-            matches!(e.code(), "geom.io.truncated" | "geom.io.parse"),
-            "{e}"
-        );
+        assert!(matches!(e.code(), "geom.io.truncated" | "geom.io.parse"), "{e}");
     }
-    let b = io::to_bytes(
-        &Dataset::Unstructured(g.clone()),
-        Format::LegacyVtk,
-        &WriteOptions::default(),
-    )
-    .unwrap();
+    let b = io::to_bytes(&Dataset::Unstructured(g.clone()), Format::LegacyVtk, &WriteOptions::default()).unwrap();
     let e = err(&b[..b.len() - 30], Format::LegacyVtk);
     assert_eq!(e.code(), "geom.io.truncated", "{e}");
     let s = g.to_surface().unwrap_err();
     assert_eq!(s.kind, CellKind::Tetra);
-    let surf = TriSurface {
-        points: g.points.clone(),
-        triangles: vec![[0, 1, 2], [3, 4, 5]],
-        ..Default::default()
-    };
-    let b = io::to_bytes(
-        &Dataset::PolyData(surf),
-        Format::Stl,
-        &WriteOptions::default(),
-    )
-    .unwrap();
+    let surf = TriSurface { points: g.points.clone(), triangles: vec![[0, 1, 2], [3, 4, 5]], ..Default::default() };
+    let b = io::to_bytes(&Dataset::PolyData(surf), Format::Stl, &WriteOptions::default()).unwrap();
     let e = err(&b[..b.len() - 7], Format::Stl);
     assert!(e.to_string().contains("binary STL"), "{e}");
 }
@@ -89,9 +56,7 @@ fn truncated_files() {
 fn wrong_number_of_points() {
     let g = small_grid();
     for o in [WriteOptions::default(), WriteOptions::ascii()] {
-        let b = String::from_utf8(xml(&g, &o))
-            .unwrap()
-            .replace("NumberOfPoints=\"6\"", "NumberOfPoints=\"7\"");
+        let b = String::from_utf8(xml(&g, &o)).unwrap().replace("NumberOfPoints=\"6\"", "NumberOfPoints=\"7\"");
         let e = err(b.as_bytes(), Format::Vtu);
         assert!(e.to_string().contains("expects 21 values, found 18"), "{e}");
         assert_eq!(e.code(), "geom.io.array_size");
@@ -115,10 +80,7 @@ fn invalid_base64() {
 #[test]
 fn bad_zlib_stream() {
     // Appended raw, UInt64 header: the first array's zlib stream starts after the 4-word header.
-    let b = xml(
-        &small_grid(),
-        &WriteOptions::with_encoding(Encoding::AppendedRaw),
-    );
+    let b = xml(&small_grid(), &WriteOptions::with_encoding(Encoding::AppendedRaw));
     let data = b.windows(5).position(|w| w == b"    _").unwrap() + 5;
     let mut bytes = b.clone();
     for k in 0..6 {
@@ -136,19 +98,10 @@ fn index_out_of_range() {
     assert_ne!(bad, ascii, "connectivity line not found:\n{ascii}");
     let e = err(bad.as_bytes(), Format::Vtu);
     assert_eq!(e.code(), "geom.io.index_out_of_range");
-    assert!(
-        e.to_string()
-            .contains("Cells cell 1 refers to point 99, but there are only 6 points"),
-        "{e}"
-    );
+    assert!(e.to_string().contains("Cells cell 1 refers to point 99, but there are only 6 points"), "{e}");
 
     let vtk = String::from_utf8(
-        io::to_bytes(
-            &Dataset::Unstructured(small_grid()),
-            Format::LegacyVtk,
-            &WriteOptions::ascii(),
-        )
-        .unwrap(),
+        io::to_bytes(&Dataset::Unstructured(small_grid()), Format::LegacyVtk, &WriteOptions::ascii()).unwrap(),
     )
     .unwrap();
     let bad = vtk.replacen("3 3 4 5\n", "3 3 4 6\n", 1);
@@ -158,17 +111,7 @@ fn index_out_of_range() {
 
     let inp = "3 1 0 0 0\n0 0 0 0\n1 1 0 0\n2 0 1 0\n0 10 tri 0 1 7\n";
     let e = err(inp.as_bytes(), Format::Inp);
-    assert!(
-        matches!(
-            e,
-            GeomError::IndexOutOfRange {
-                line: Some(5),
-                index: 7,
-                ..
-            }
-        ),
-        "{e:?}"
-    );
+    assert!(matches!(e, GeomError::IndexOutOfRange { line: Some(5), index: 7, .. }), "{e:?}");
 }
 
 #[test]
@@ -178,23 +121,11 @@ fn non_numeric_ascii() {
     assert_ne!(bad, ascii);
     let e = err(bad.as_bytes(), Format::Vtu);
     let line = bad.lines().position(|l| l.contains("seventeen")).unwrap() + 1;
-    assert!(
-        matches!(e, GeomError::Parse { line: Some(l), .. } if l == line),
-        "{e:?}"
-    );
-    assert!(
-        e.to_string()
-            .contains("'seventeen' is not a valid Int32 value"),
-        "{e}"
-    );
+    assert!(matches!(e, GeomError::Parse { line: Some(l), .. } if l == line), "{e:?}");
+    assert!(e.to_string().contains("'seventeen' is not a valid Int32 value"), "{e}");
 
     let vtk = String::from_utf8(
-        io::to_bytes(
-            &Dataset::Unstructured(small_grid()),
-            Format::LegacyVtk,
-            &WriteOptions::ascii(),
-        )
-        .unwrap(),
+        io::to_bytes(&Dataset::Unstructured(small_grid()), Format::LegacyVtk, &WriteOptions::ascii()).unwrap(),
     )
     .unwrap();
     let bad = vtk.replacen("POINTS 6 double\n0", "POINTS 6 double\nx0", 1);
@@ -205,10 +136,7 @@ fn non_numeric_ascii() {
     assert!(matches!(e, GeomError::Parse { line: Some(3), .. }), "{e:?}");
     assert!(e.to_string().contains("'zwei' is not a number"), "{e}");
 
-    let e = err(
-        b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 oops\n",
-        Format::Stl,
-    );
+    let e = err(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 oops\n", Format::Stl);
     assert!(matches!(e, GeomError::Parse { line: Some(5), .. }), "{e:?}");
 }
 
@@ -217,10 +145,7 @@ fn unknown_extension_and_missing_file() {
     let e = io::read(Path::new("/nonexistent/dir/mesh.vtu")).unwrap_err();
     assert_eq!(e.code(), "geom.io.os");
     assert!(e.to_string().contains("/nonexistent/dir/mesh.vtu"));
-    assert_eq!(
-        io::read(Path::new("mesh.off")).unwrap_err().code(),
-        "geom.io.unknown_format"
-    );
+    assert_eq!(io::read(Path::new("mesh.off")).unwrap_err().code(), "geom.io.unknown_format");
 }
 
 /// Small valid files of every reader, in several encodings.
@@ -232,47 +157,24 @@ fn corpus() -> Vec<(Format, Vec<u8>)> {
         WriteOptions::ascii(),
         WriteOptions::with_encoding(Encoding::AppendedRaw),
         WriteOptions::with_encoding(Encoding::AppendedBase64),
-        WriteOptions {
-            compression: io::Compression::None,
-            header_type: io::HeaderType::UInt32,
-            ..Default::default()
-        },
+        WriteOptions { compression: io::Compression::None, header_type: io::HeaderType::UInt32, ..Default::default() },
     ];
     for o in &encs {
         let s = random_surface(&mut r);
         let g = random_grid(&mut r);
         let im = random_image(&mut r);
-        out.push((
-            Format::Vtp,
-            io::to_bytes(&Dataset::PolyData(s.clone()), Format::Vtp, o).unwrap(),
-        ));
-        out.push((
-            Format::Vtu,
-            io::to_bytes(&Dataset::Unstructured(g.clone()), Format::Vtu, o).unwrap(),
-        ));
-        out.push((
-            Format::Vti,
-            io::to_bytes(&Dataset::Image(im.clone()), Format::Vti, o).unwrap(),
-        ));
+        out.push((Format::Vtp, io::to_bytes(&Dataset::PolyData(s.clone()), Format::Vtp, o).unwrap()));
+        out.push((Format::Vtu, io::to_bytes(&Dataset::Unstructured(g.clone()), Format::Vtu, o).unwrap()));
+        out.push((Format::Vti, io::to_bytes(&Dataset::Image(im.clone()), Format::Vti, o).unwrap()));
     }
     for o in &encs[..2] {
         out.push((
             Format::LegacyVtk,
-            io::to_bytes(
-                &Dataset::PolyData(random_surface(&mut r)),
-                Format::LegacyVtk,
-                o,
-            )
-            .unwrap(),
+            io::to_bytes(&Dataset::PolyData(random_surface(&mut r)), Format::LegacyVtk, o).unwrap(),
         ));
         out.push((
             Format::LegacyVtk,
-            io::to_bytes(
-                &Dataset::Unstructured(random_grid(&mut r)),
-                Format::LegacyVtk,
-                o,
-            )
-            .unwrap(),
+            io::to_bytes(&Dataset::Unstructured(random_grid(&mut r)), Format::LegacyVtk, o).unwrap(),
         ));
         out.push((
             Format::LegacyVtk,
@@ -282,33 +184,17 @@ fn corpus() -> Vec<(Format, Vec<u8>)> {
         s.lines.clear();
         s.verts.clear();
         s.cell_data = Attributes::default();
-        out.push((
-            Format::Stl,
-            io::to_bytes(&Dataset::PolyData(s), Format::Stl, o).unwrap(),
-        ));
+        out.push((Format::Stl, io::to_bytes(&Dataset::PolyData(s), Format::Stl, o).unwrap()));
     }
     let mut g = small_grid();
     g.point_data = Attributes::default();
     out.push((
         Format::Inp,
-        io::to_bytes(
-            &Dataset::Unstructured(g.clone()),
-            Format::Inp,
-            &WriteOptions::default(),
-        )
-        .unwrap(),
+        io::to_bytes(&Dataset::Unstructured(g.clone()), Format::Inp, &WriteOptions::default()).unwrap(),
     ));
-    g.point_data
-        .arrays
-        .push(DataArray::float64("T", vec![1.0; 6]));
-    let o = WriteOptions {
-        ucd_data_sections: true,
-        ..Default::default()
-    };
-    out.push((
-        Format::Inp,
-        io::to_bytes(&Dataset::Unstructured(g), Format::Inp, &o).unwrap(),
-    ));
+    g.point_data.arrays.push(DataArray::float64("T", vec![1.0; 6]));
+    let o = WriteOptions { ucd_data_sections: true, ..Default::default() };
+    out.push((Format::Inp, io::to_bytes(&Dataset::Unstructured(g), Format::Inp, &o).unwrap()));
     out
 }
 
@@ -338,13 +224,7 @@ fn mutate(r: &mut Rng, b: &[u8]) -> Vec<u8> {
             5 => v[i] = r.next_u64() as u8,
             _ => {
                 // Replace a number with a huge or negative one.
-                let s = [
-                    &b"999999999999"[..],
-                    b"-1",
-                    b"4294967296",
-                    b"18446744073709551615",
-                    b"0",
-                ][r.below(5)];
+                let s = [&b"999999999999"[..], b"-1", b"4294967296", b"18446744073709551615", b"0"][r.below(5)];
                 v.splice(i..(i + 1).min(v.len()), s.iter().copied());
             }
         }
@@ -358,23 +238,16 @@ fn random_mutations_never_panic() {
     let mut r = Rng::new(2024);
     let mut outcomes = std::collections::BTreeMap::new();
     // MSML_IO_MUTATIONS=N runs N mutations instead of the CI default of 6000.
-    let total: usize = std::env::var("MSML_IO_MUTATIONS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(6000);
+    let total: usize = std::env::var("MSML_IO_MUTATIONS").ok().and_then(|v| v.parse().ok()).unwrap_or(6000);
     let per_file = total / corpus.len() + 1;
     for (f, b) in &corpus {
         // The unmutated file reads.
-        io::read_from_bytes(b, *f)
-            .unwrap_or_else(|e| panic!("{f:?} corpus file does not read: {e}"));
+        io::read_from_bytes(b, *f).unwrap_or_else(|e| panic!("{f:?} corpus file does not read: {e}"));
         for _ in 0..per_file {
             let m = mutate(&mut r, b);
             let res = std::panic::catch_unwind(|| io::read_from_bytes(&m, *f));
             match res {
-                Err(_) => panic!(
-                    "{f:?} reader panicked on a mutation:\n{}",
-                    String::from_utf8_lossy(&m)
-                ),
+                Err(_) => panic!("{f:?} reader panicked on a mutation:\n{}", String::from_utf8_lossy(&m)),
                 Ok(Ok(_)) => *outcomes.entry("ok").or_insert(0) += 1,
                 Ok(Err(e)) => {
                     assert!(e.to_string().starts_with("<memory>."), "{e}");
@@ -384,15 +257,8 @@ fn random_mutations_never_panic() {
         }
     }
     // The mutations must actually exercise the error paths.
-    let errors: usize = outcomes
-        .iter()
-        .filter(|(k, _)| **k != "ok")
-        .map(|(_, v)| v)
-        .sum();
+    let errors: usize = outcomes.iter().filter(|(k, _)| **k != "ok").map(|(_, v)| v).sum();
     assert!(errors > 1000, "{outcomes:?}");
-    assert!(
-        outcomes.len() >= 6,
-        "too few distinct error kinds: {outcomes:?}"
-    );
+    assert!(outcomes.len() >= 6, "too few distinct error kinds: {outcomes:?}");
     println!("mutation outcomes: {outcomes:?}");
 }

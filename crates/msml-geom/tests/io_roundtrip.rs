@@ -11,12 +11,7 @@ use msml_geom::*;
 /// Every VTK XML encoding × compressor × header width, plus a tiny block size to force many zlib blocks.
 fn xml_options() -> Vec<WriteOptions> {
     let mut v = Vec::new();
-    for enc in [
-        Encoding::Ascii,
-        Encoding::Binary,
-        Encoding::AppendedRaw,
-        Encoding::AppendedBase64,
-    ] {
+    for enc in [Encoding::Ascii, Encoding::Binary, Encoding::AppendedRaw, Encoding::AppendedBase64] {
         let comps: &[Compression] = if enc == Encoding::Ascii {
             &[Compression::None]
         } else {
@@ -25,13 +20,7 @@ fn xml_options() -> Vec<WriteOptions> {
         for &compression in comps {
             for header_type in [HeaderType::UInt32, HeaderType::UInt64] {
                 for block_size in [32768, 48] {
-                    v.push(WriteOptions {
-                        encoding: enc,
-                        compression,
-                        header_type,
-                        block_size,
-                        ..Default::default()
-                    });
+                    v.push(WriteOptions { encoding: enc, compression, header_type, block_size, ..Default::default() });
                 }
             }
         }
@@ -51,8 +40,7 @@ fn vtp_round_trip_random_surfaces() {
         let d = Dataset::PolyData(s);
         for o in xml_options() {
             let b = io::to_bytes(&d, Format::Vtp, &o).unwrap();
-            let back =
-                io::read_from_bytes(&b, Format::Vtp).unwrap_or_else(|e| panic!("{o:?}: {e}"));
+            let back = io::read_from_bytes(&b, Format::Vtp).unwrap_or_else(|e| panic!("{o:?}: {e}"));
             assert_eq!(back, d, "{o:?}");
         }
     }
@@ -65,8 +53,7 @@ fn vtu_round_trip_random_grids() {
         let d = Dataset::Unstructured(random_grid(&mut r));
         for o in xml_options() {
             let b = io::to_bytes(&d, Format::Vtu, &o).unwrap();
-            let back =
-                io::read_from_bytes(&b, Format::Vtu).unwrap_or_else(|e| panic!("{o:?}: {e}"));
+            let back = io::read_from_bytes(&b, Format::Vtu).unwrap_or_else(|e| panic!("{o:?}: {e}"));
             assert_eq!(back, d, "{o:?}");
         }
     }
@@ -79,8 +66,7 @@ fn vti_round_trip_random_images() {
         let d = Dataset::Image(random_image(&mut r));
         for o in xml_options() {
             let b = io::to_bytes(&d, Format::Vti, &o).unwrap();
-            let back =
-                io::read_from_bytes(&b, Format::Vti).unwrap_or_else(|e| panic!("{o:?}: {e}"));
+            let back = io::read_from_bytes(&b, Format::Vti).unwrap_or_else(|e| panic!("{o:?}: {e}"));
             assert_eq!(back, d, "{o:?}");
         }
     }
@@ -97,8 +83,7 @@ fn legacy_round_trip_all_kinds() {
         ] {
             for o in legacy_options() {
                 let b = io::to_bytes(&d, Format::LegacyVtk, &o).unwrap();
-                let back = io::read_from_bytes(&b, Format::LegacyVtk)
-                    .unwrap_or_else(|e| panic!("{o:?}: {e}"));
+                let back = io::read_from_bytes(&b, Format::LegacyVtk).unwrap_or_else(|e| panic!("{o:?}: {e}"));
                 assert_eq!(back, d, "{:?}", o.encoding);
             }
         }
@@ -116,17 +101,10 @@ fn stl_round_trip_ascii_and_binary() {
         for _ in 0..r.below(20) {
             tris.push([r.below(n) as u32, r.below(n) as u32, r.below(n) as u32]);
         }
-        let s = TriSurface {
-            points: pts,
-            triangles: tris,
-            coord_type: CoordType::Float32,
-            ..Default::default()
-        };
+        let s = TriSurface { points: pts, triangles: tris, coord_type: CoordType::Float32, ..Default::default() };
         for o in legacy_options() {
             let b = io::to_bytes(&Dataset::PolyData(s.clone()), Format::Stl, &o).unwrap();
-            let Dataset::PolyData(back) = io::read_from_bytes(&b, Format::Stl).unwrap() else {
-                panic!()
-            };
+            let Dataset::PolyData(back) = io::read_from_bytes(&b, Format::Stl).unwrap() else { panic!() };
             assert_eq!(back, s, "{:?}", o.encoding);
         }
     }
@@ -154,29 +132,18 @@ fn inp_round_trip_with_materials_and_data() {
         };
         for _ in 0..r.below(40) {
             let k = kinds[r.below(kinds.len())];
-            let nodes: Vec<u32> = (0..k.node_count().unwrap())
-                .map(|_| r.below(n) as u32)
-                .collect();
+            let nodes: Vec<u32> = (0..k.node_count().unwrap()).map(|_| r.below(n) as u32).collect();
             g.push_cell(k, &nodes);
         }
-        let mats: Vec<i32> = (0..g.num_cells())
-            .map(|_| [10, 17, 18, 20, -3][r.below(5)])
-            .collect();
-        g.cell_data
-            .arrays
-            .push(DataArray::int32(inp::MATERIAL_ARRAY, mats));
+        let mats: Vec<i32> = (0..g.num_cells()).map(|_| [10, 17, 18, 20, -3][r.below(5)]).collect();
+        g.cell_data.arrays.push(DataArray::int32(inp::MATERIAL_ARRAY, mats));
         g.point_data = random_attrs(&mut r, "node", n);
         let extra = random_attrs(&mut r, "cell", g.num_cells());
         g.cell_data.arrays.extend(extra.arrays);
         for data_sections in [false, true] {
-            let o = WriteOptions {
-                ucd_data_sections: data_sections,
-                ..Default::default()
-            };
+            let o = WriteOptions { ucd_data_sections: data_sections, ..Default::default() };
             let b = io::to_bytes(&Dataset::Unstructured(g.clone()), Format::Inp, &o).unwrap();
-            let Dataset::Unstructured(back) = io::read_from_bytes(&b, Format::Inp).unwrap() else {
-                panic!()
-            };
+            let Dataset::Unstructured(back) = io::read_from_bytes(&b, Format::Inp).unwrap() else { panic!() };
             assert_eq!(back.points, g.points);
             assert_eq!(back.kinds, g.kinds);
             assert_eq!(back.offsets, g.offsets);
@@ -192,12 +159,8 @@ fn inp_round_trip_with_materials_and_data() {
                     }
                 };
                 same(&back.point_data, &g.point_data);
-                let g_rest = Attributes {
-                    arrays: g.cell_data.arrays[1..].to_vec(),
-                };
-                let b_rest = Attributes {
-                    arrays: back.cell_data.arrays[1..].to_vec(),
-                };
+                let g_rest = Attributes { arrays: g.cell_data.arrays[1..].to_vec() };
+                let b_rest = Attributes { arrays: back.cell_data.arrays[1..].to_vec() };
                 same(&b_rest, &g_rest);
             } else {
                 assert!(back.point_data.is_empty());
@@ -214,10 +177,7 @@ fn inp_writer_needs_material_or_default() {
     let e = io::to_bytes(&d, Format::Inp, &WriteOptions::default()).unwrap_err();
     assert_eq!(e.code(), "geom.io.invalid_data");
     assert!(e.to_string().contains("MaterialIds"), "{e}");
-    let o = WriteOptions {
-        default_material: Some(10),
-        ..Default::default()
-    };
+    let o = WriteOptions { default_material: Some(10), ..Default::default() };
     let b = io::to_bytes(&d, Format::Inp, &o).unwrap();
     let text = String::from_utf8(b).unwrap();
     assert!(text.starts_with("10 5 0 0 0\n"));
@@ -260,12 +220,7 @@ fn files_on_disk_round_trip_through_every_extension() {
     assert_eq!(e.code(), "geom.io.wrong_kind");
     assert!(!p.exists());
     let p = dir.path().join("x.obj");
-    assert_eq!(
-        io::write_surface(&p, &s, &WriteOptions::default())
-            .unwrap_err()
-            .code(),
-        "geom.io.unknown_format"
-    );
+    assert_eq!(io::write_surface(&p, &s, &WriteOptions::default()).unwrap_err().code(), "geom.io.unknown_format");
 }
 
 #[test]
@@ -275,13 +230,8 @@ fn pvtu_and_pvd_round_trip() {
     let mut pieces = Vec::new();
     for _ in 0..3 {
         let mut m = random_tets(&mut r, 12, 7).to_grid();
-        m.point_data.arrays.push(DataArray::float64(
-            "u0",
-            (0..12).map(|i| i as f64 * 0.5).collect(),
-        ));
-        m.cell_data
-            .arrays
-            .push(DataArray::int32("Material Id", vec![10; 7]));
+        m.point_data.arrays.push(DataArray::float64("u0", (0..12).map(|i| i as f64 * 0.5).collect()));
+        m.cell_data.arrays.push(DataArray::int32("Material Id", vec![10; 7]));
         pieces.push(m);
     }
     let p = dir.path().join("sol.pvtu");
@@ -300,17 +250,11 @@ fn pvtu_and_pvd_round_trip() {
         merged.point_data.get("u0").unwrap().values.to_f64_vec()[12..24],
         pieces[1].point_data.arrays[0].values.to_f64_vec()[..]
     );
-    let Dataset::Unstructured(via_read) = io::read(&p).unwrap() else {
-        panic!()
-    };
+    let Dataset::Unstructured(via_read) = io::read(&p).unwrap() else { panic!() };
     assert_eq!(via_read, merged);
 
     let pvd = dir.path().join("series.pvd");
-    let entries = vec![
-        (0.0, "sol.pvtu".to_string()),
-        (0.125, "a & b.vtu".to_string()),
-        (1e-9, "c.vtu".into()),
-    ];
+    let entries = vec![(0.0, "sol.pvtu".to_string()), (0.125, "a & b.vtu".to_string()), (1e-9, "c.vtu".into())];
     io::write_pvd(&pvd, &entries).unwrap();
     assert_eq!(io::read_pvd(&pvd).unwrap(), entries);
 }
@@ -320,19 +264,9 @@ fn writers_are_deterministic_across_thread_counts() {
     let mut r = Rng::new(10);
     let m = random_tets(&mut r, 3000, 20000);
     let d = Dataset::Unstructured(m.to_grid());
-    let one = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
-    let two = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
-    for o in [
-        WriteOptions::default(),
-        WriteOptions::with_encoding(Encoding::AppendedRaw),
-        WriteOptions::ascii(),
-    ] {
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    for o in [WriteOptions::default(), WriteOptions::with_encoding(Encoding::AppendedRaw), WriteOptions::ascii()] {
         for f in [Format::Vtu, Format::LegacyVtk] {
             let a = one.install(|| io::to_bytes(&d, f, &o).unwrap());
             let b = two.install(|| io::to_bytes(&d, f, &o).unwrap());
@@ -349,13 +283,8 @@ fn zlib_header(xml: &str, name: &str) -> Vec<u64> {
     let text_start = xml[start..].find('>').unwrap() + start + 1;
     let text = xml[text_start..].trim_start();
     // UInt64 header: 3 words = 24 bytes = 32 base64 characters, then nblocks more words.
-    let first = base64::engine::general_purpose::STANDARD
-        .decode(&text[..32])
-        .unwrap();
-    first
-        .chunks(8)
-        .map(|c| u64::from_le_bytes(c.try_into().unwrap()))
-        .collect()
+    let first = base64::engine::general_purpose::STANDARD.decode(&text[..32]).unwrap();
+    first.chunks(8).map(|c| u64::from_le_bytes(c.try_into().unwrap())).collect()
 }
 
 #[test]
@@ -369,13 +298,8 @@ fn zlib_arrays_of_exactly_32_and_64_kib() {
         coord_type: CoordType::Float32,
         ..Default::default()
     };
-    s.point_data
-        .arrays
-        .push(DataArray::int32("ids32k", (0..n as i32).collect()));
-    s.point_data.arrays.push(DataArray::float64(
-        "vals64k",
-        (0..n).map(|i| i as f64 * 0.25).collect(),
-    ));
+    s.point_data.arrays.push(DataArray::int32("ids32k", (0..n as i32).collect()));
+    s.point_data.arrays.push(DataArray::float64("vals64k", (0..n).map(|i| i as f64 * 0.25).collect()));
     s.verts.push((0..n as u32).collect());
     let d = Dataset::PolyData(s);
     let b = io::to_bytes(&d, Format::Vtp, &WriteOptions::default()).unwrap();
@@ -386,17 +310,9 @@ fn zlib_arrays_of_exactly_32_and_64_kib() {
     assert_eq!(io::read_from_bytes(&b, Format::Vtp).unwrap(), d);
     for enc in [Encoding::AppendedRaw, Encoding::AppendedBase64] {
         for ht in [HeaderType::UInt32, HeaderType::UInt64] {
-            let o = WriteOptions {
-                encoding: enc,
-                header_type: ht,
-                ..Default::default()
-            };
+            let o = WriteOptions { encoding: enc, header_type: ht, ..Default::default() };
             let b = io::to_bytes(&d, Format::Vtp, &o).unwrap();
-            assert_eq!(
-                io::read_from_bytes(&b, Format::Vtp).unwrap(),
-                d,
-                "{enc:?} {ht:?}"
-            );
+            assert_eq!(io::read_from_bytes(&b, Format::Vtp).unwrap(), d, "{enc:?} {ht:?}");
         }
     }
 }
@@ -429,14 +345,8 @@ fn paraview_style_appended_raw_with_empty_sections() {
     for _ in 0..6 {
         put(Vec::new(), &mut app); // Verts, Lines, Strips: connectivity + offsets, all empty
     }
-    put(
-        conn.iter().flat_map(|v| v.to_le_bytes()).collect(),
-        &mut app,
-    );
-    put(
-        offs.iter().flat_map(|v| v.to_le_bytes()).collect(),
-        &mut app,
-    );
+    put(conn.iter().flat_map(|v| v.to_le_bytes()).collect(), &mut app);
+    put(offs.iter().flat_map(|v| v.to_le_bytes()).collect(), &mut app);
     let o = &offsets;
     let mut f = format!(
         r#"<?xml version="1.0"?>
@@ -475,9 +385,7 @@ fn paraview_style_appended_raw_with_empty_sections() {
     .into_bytes();
     f.extend_from_slice(&app);
     f.extend_from_slice(b"\n  </AppendedData>\n</VTKFile>\n");
-    let Dataset::PolyData(s) = io::read_from_bytes(&f, Format::Vtp).unwrap() else {
-        panic!()
-    };
+    let Dataset::PolyData(s) = io::read_from_bytes(&f, Format::Vtp).unwrap() else { panic!() };
     assert_eq!(s.points.len(), 4);
     assert_eq!(s.points[3], P3::new(0.0, 0.0, 1.0));
     assert_eq!(s.triangles, vec![[0, 1, 2], [0, 2, 3]]);
@@ -509,15 +417,7 @@ fn strips_and_polygons_become_triangles_with_repeated_cell_data() {
   </PolyData>
 </VTKFile>
 "#;
-    let Dataset::PolyData(s) = io::read_from_bytes(xml.as_bytes(), Format::Vtp).unwrap() else {
-        panic!()
-    };
-    assert_eq!(
-        s.triangles,
-        vec![[0, 1, 2], [0, 2, 3], [0, 1, 2], [2, 1, 4]]
-    );
-    assert_eq!(
-        s.cell_data.get("label").unwrap().values,
-        ArrayValues::Int32(vec![7, 7, 9, 9])
-    );
+    let Dataset::PolyData(s) = io::read_from_bytes(xml.as_bytes(), Format::Vtp).unwrap() else { panic!() };
+    assert_eq!(s.triangles, vec![[0, 1, 2], [0, 2, 3], [0, 1, 2], [2, 1, 4]]);
+    assert_eq!(s.cell_data.get("label").unwrap().values, ArrayValues::Int32(vec![7, 7, 9, 9]));
 }

@@ -70,23 +70,14 @@ fn torus_inside_matches_analytic() {
     let mut rng = Rng(3);
     let mut inside = 0;
     for _ in 0..20_000 {
-        let p = P3::new(
-            rng.range(-3.0, 3.0),
-            rng.range(-3.0, 3.0),
-            rng.range(-1.0, 1.0),
-        );
+        let p = P3::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0), rng.range(-1.0, 1.0));
         let q = ((p.x * p.x + p.y * p.y).sqrt() - r0).hypot(p.z);
         if (q - r1).abs() < 2.0 * sag {
             continue;
         }
         let truth = q < r1;
         inside += truth as usize;
-        assert_eq!(
-            w.inside(&p),
-            truth,
-            "p={p} q={q} w={}",
-            w.winding_number(&p)
-        );
+        assert_eq!(w.inside(&p), truth, "p={p} q={q} w={}", w.winding_number(&p));
     }
     assert!(inside > 1_000, "{inside}");
     // The hole is outside, the tube centre inside.
@@ -114,12 +105,7 @@ fn random_cube_inside_and_signed_distance_near_surface() {
                 let out = q.map(|c| c.max(0.0)).norm();
                 out + q.max().min(0.0)
             };
-            assert_eq!(
-                sd.inside(&p),
-                inside,
-                "trial {trial}: p={p} w={}",
-                sd.winding_number(&p)
-            );
+            assert_eq!(sd.inside(&p), inside, "trial {trial}: p={p} w={}", sd.winding_number(&p));
             let d = sd.signed_distance(&p);
             assert!((d - truth_d).abs() < 1e-12, "p={p} d={d} truth={truth_d}");
         }

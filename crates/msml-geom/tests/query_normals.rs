@@ -2,9 +2,7 @@
 
 mod query_support;
 
-use msml_geom::query::{
-    component_mean_normals, orient_consistently, orient_towards, point_normals, triangle_normals,
-};
+use msml_geom::query::{component_mean_normals, orient_consistently, orient_towards, point_normals, triangle_normals};
 use msml_geom::topology::surface_signed_volume;
 use msml_geom::{TriSurface, V3};
 use query_support::{icosphere, torus, Rng};
@@ -31,18 +29,10 @@ fn icosphere_normals_outward_after_random_flips() {
         assert_eq!(rep.num_components(), 1);
         assert_eq!(rep.closed, vec![true]);
         assert!(rep.conflicting_edges.is_empty());
-        assert_eq!(
-            rep.flipped.len(),
-            flips,
-            "exactly the scrambled triangles are flipped back"
-        );
+        assert_eq!(rep.flipped.len(), flips, "exactly the scrambled triangles are flipped back");
         assert!(surface_signed_volume(&s) > 0.0);
         for (t, n) in triangle_normals(&s).iter().enumerate() {
-            let c = s.triangles[t]
-                .iter()
-                .map(|&v| s.points[v as usize].coords)
-                .sum::<V3>()
-                / 3.0;
+            let c = s.triangles[t].iter().map(|&v| s.points[v as usize].coords).sum::<V3>() / 3.0;
             assert!(n.dot(&c.normalize()) > 0.99, "triangle {t}");
         }
         // Angle-weighted point normals of a sphere are radial.
@@ -80,23 +70,18 @@ fn torus_and_two_components() {
     let mut s = torus(2.0, 0.5, 40, 20);
     let mut sphere = icosphere(2);
     let off = s.points.len() as u32;
-    s.points
-        .extend(sphere.points.iter().map(|p| p + V3::new(10.0, 0.0, 0.0)));
+    s.points.extend(sphere.points.iter().map(|p| p + V3::new(10.0, 0.0, 0.0)));
     for t in &mut sphere.triangles {
         t.swap(1, 2); // inward sphere
     }
-    s.triangles
-        .extend(sphere.triangles.iter().map(|t| t.map(|v| v + off)));
+    s.triangles.extend(sphere.triangles.iter().map(|t| t.map(|v| v + off)));
     scramble(&mut s, &mut rng);
     let rep = orient_consistently(&mut s);
     assert_eq!(rep.num_components(), 2);
     assert_eq!(rep.closed, vec![true, true]);
     let vol = surface_signed_volume(&s);
     let expect = 2.0 * std::f64::consts::PI.powi(2) * 2.0 * 0.25 + 4.0 / 3.0 * std::f64::consts::PI;
-    assert!(
-        vol > 0.0 && (vol - expect).abs() / expect < 0.03,
-        "{vol} vs {expect}"
-    );
+    assert!(vol > 0.0 && (vol - expect).abs() / expect < 0.03, "{vol} vs {expect}");
 }
 
 /// A hemisphere cap (open): orientation towards +z and −z.
@@ -104,8 +89,7 @@ fn torus_and_two_components() {
 fn open_hemisphere_oriented_towards_axis() {
     let full = icosphere(3);
     let mut cap = full.clone();
-    cap.triangles
-        .retain(|t| t.iter().all(|&v| full.points[v as usize].z > 0.05));
+    cap.triangles.retain(|t| t.iter().all(|&v| full.points[v as usize].z > 0.05));
     let mut rng = Rng(9);
     scramble(&mut cap, &mut rng);
     for axis in [V3::z(), -V3::z()] {
@@ -131,29 +115,17 @@ fn mobius_strip_reports_conflict() {
         let u = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
         for w in [-0.3, 0.3] {
             let (c, s) = ((u / 2.0).cos(), (u / 2.0).sin());
-            pts.push(msml_geom::P3::new(
-                (1.0 + w * c) * u.cos(),
-                (1.0 + w * c) * u.sin(),
-                w * s,
-            ));
+            pts.push(msml_geom::P3::new((1.0 + w * c) * u.cos(), (1.0 + w * c) * u.sin(), w * s));
         }
     }
     let mut tris = Vec::new();
     for i in 0..n {
         let (a, b) = (2 * i as u32, 2 * i as u32 + 1);
-        let (c, d) = if i + 1 < n {
-            (2 * (i + 1) as u32, 2 * (i + 1) as u32 + 1)
-        } else {
-            (1, 0)
-        };
+        let (c, d) = if i + 1 < n { (2 * (i + 1) as u32, 2 * (i + 1) as u32 + 1) } else { (1, 0) };
         tris.push([a, c, d]);
         tris.push([a, d, b]);
     }
-    let mut s = TriSurface {
-        points: pts,
-        triangles: tris,
-        ..Default::default()
-    };
+    let mut s = TriSurface { points: pts, triangles: tris, ..Default::default() };
     let rep = orient_consistently(&mut s);
     assert_eq!(rep.num_components(), 1);
     assert!(!rep.conflicting_edges.is_empty());

@@ -2,9 +2,7 @@
 
 mod query_support;
 
-use msml_geom::query::{
-    closest_point_brute_force, k_nearest_brute_force, ray_triangle, PointIndex, SurfaceLocator,
-};
+use msml_geom::query::{closest_point_brute_force, k_nearest_brute_force, ray_triangle, PointIndex, SurfaceLocator};
 use msml_geom::{TriSurface, P3, V3};
 use proptest::prelude::*;
 
@@ -15,29 +13,17 @@ fn p3() -> impl Strategy<Value = P3> {
 /// Random triangle soups, with some points snapped to a coarse grid so that exact ties (duplicate points,
 /// shared vertices, coplanar triangles) actually occur.
 fn soup() -> impl Strategy<Value = TriSurface> {
-    (
-        prop::collection::vec((p3(), any::<bool>()), 3..60),
-        prop::collection::vec(any::<[u32; 3]>(), 1..80),
-    )
-        .prop_map(|(pts, tris)| {
+    (prop::collection::vec((p3(), any::<bool>()), 3..60), prop::collection::vec(any::<[u32; 3]>(), 1..80)).prop_map(
+        |(pts, tris)| {
             let n = pts.len() as u32;
             let points = pts
                 .into_iter()
-                .map(|(p, snap)| {
-                    if snap {
-                        P3::new(p.x.round(), p.y.round(), p.z.round())
-                    } else {
-                        p
-                    }
-                })
+                .map(|(p, snap)| if snap { P3::new(p.x.round(), p.y.round(), p.z.round()) } else { p })
                 .collect();
             let triangles = tris.into_iter().map(|t| t.map(|v| v % n)).collect();
-            TriSurface {
-                points,
-                triangles,
-                ..Default::default()
-            }
-        })
+            TriSurface { points, triangles, ..Default::default() }
+        },
+    )
 }
 
 proptest! {
@@ -133,22 +119,12 @@ fn closest_point_on_sphere_is_radial_and_parallel_is_deterministic() {
     let s = query_support::icosphere(4);
     let loc = SurfaceLocator::new(&s).unwrap();
     let mut rng = query_support::Rng(7);
-    let qs: Vec<P3> = (0..20_000)
-        .map(|_| {
-            P3::new(
-                rng.range(-3.0, 3.0),
-                rng.range(-3.0, 3.0),
-                rng.range(-3.0, 3.0),
-            )
-        })
-        .collect();
+    let qs: Vec<P3> =
+        (0..20_000).map(|_| P3::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0), rng.range(-3.0, 3.0))).collect();
     let a = loc.closest_points(&qs);
     let b: Vec<_> = qs.iter().map(|q| loc.closest_point(q)).collect();
     assert_eq!(a, b);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let c = pool.install(|| loc.closest_points(&qs));
     assert_eq!(a, c);
     // Level-4 icosphere: chordal deviation from the unit sphere < 1.3e-3 (max edge 0.082).

@@ -49,10 +49,7 @@ fn weld_merges_duplicates_deterministically() {
     let mut soup = TriSurface::default();
     for t in &s.triangles {
         let b = soup.points.len() as u32;
-        soup.points.extend(
-            t.iter()
-                .map(|&v| s.points[v as usize] + msml_geom::V3::new(1e-9, 0.0, 0.0)),
-        );
+        soup.points.extend(t.iter().map(|&v| s.points[v as usize] + msml_geom::V3::new(1e-9, 0.0, 0.0)));
         soup.triangles.push([b, b + 1, b + 2]);
     }
     assert_eq!(components_by_edges(&soup.triangles).1, s.triangles.len());
@@ -66,23 +63,14 @@ fn weld_merges_duplicates_deterministically() {
     assert_eq!(w.old_to_new[0], 0);
     assert_eq!(weld_vertices(&soup.points, 1e-6).unwrap(), w);
     // The tolerance is inclusive: 0 still merges exact duplicates …
-    assert_eq!(
-        weld_vertices(&soup.points, 0.0).unwrap().num_new(),
-        s.points.len()
-    );
+    assert_eq!(weld_vertices(&soup.points, 0.0).unwrap().num_new(), s.points.len());
     // … and a tolerance below the point spacing merges nothing else.
     let mut jitter = soup.points.clone();
     for (i, p) in jitter.iter_mut().enumerate() {
         p.x += 1e-7 * i as f64;
     }
-    assert_eq!(
-        weld_vertices(&jitter, 1e-8).unwrap().num_new(),
-        jitter.len()
-    );
-    assert_eq!(
-        weld_vertices(&jitter, 1e-3).unwrap().num_new(),
-        s.points.len()
-    );
+    assert_eq!(weld_vertices(&jitter, 1e-8).unwrap().num_new(), jitter.len());
+    assert_eq!(weld_vertices(&jitter, 1e-3).unwrap().num_new(), s.points.len());
 }
 
 #[test]
@@ -99,9 +87,7 @@ fn tet_boundary_of_kuhn_cube() {
     assert!(rep.is_ok() && rep.findings.is_empty(), "{rep}");
     for (t, &tet) in b.face_tet.iter().enumerate() {
         let tv = m.tets[tet as usize];
-        assert!(b.surface.triangles[t]
-            .iter()
-            .all(|&v| tv.contains(&b.tet_vertex[v as usize])));
+        assert!(b.surface.triangles[t].iter().all(|&v| tv.contains(&b.tet_vertex[v as usize])));
     }
     // Inverting one tet does not change the outward orientation of the boundary.
     let mut inv = m.clone();
@@ -117,43 +103,22 @@ fn tet_boundary_of_kuhn_cube() {
 
 #[test]
 fn tet_quality_regular_and_sliver() {
-    let reg = [
-        P3::new(1.0, 1.0, 1.0),
-        P3::new(1.0, -1.0, -1.0),
-        P3::new(-1.0, 1.0, -1.0),
-        P3::new(-1.0, -1.0, 1.0),
-    ];
+    let reg = [P3::new(1.0, 1.0, 1.0), P3::new(1.0, -1.0, -1.0), P3::new(-1.0, 1.0, -1.0), P3::new(-1.0, -1.0, 1.0)];
     let q = tet_quality(&reg);
     let dihedral = (1.0f64 / 3.0).acos().to_degrees();
-    assert!(
-        (q.min_dihedral_deg - dihedral).abs() < 1e-9
-            && (q.max_dihedral_deg - dihedral).abs() < 1e-9
-    );
+    assert!((q.min_dihedral_deg - dihedral).abs() < 1e-9 && (q.max_dihedral_deg - dihedral).abs() < 1e-9);
     assert!((q.radius_edge_ratio - 6f64.sqrt() / 4.0).abs() < 1e-12);
     assert!((q.volume.abs() - 8.0 / 3.0).abs() < 1e-12);
     // Corner tet of the unit cube: right dihedral angles at the corner, volume 1/6.
-    let c = [
-        P3::origin(),
-        P3::new(1.0, 0.0, 0.0),
-        P3::new(0.0, 1.0, 0.0),
-        P3::new(0.0, 0.0, 1.0),
-    ];
+    let c = [P3::origin(), P3::new(1.0, 0.0, 0.0), P3::new(0.0, 1.0, 0.0), P3::new(0.0, 0.0, 1.0)];
     let q = tet_quality(&c);
     assert!((q.volume - 1.0 / 6.0).abs() < 1e-15);
     assert!((q.max_dihedral_deg - 90.0).abs() < 1e-9);
     assert!((q.min_dihedral_deg - (1.0f64 / 3f64.sqrt()).acos().to_degrees()).abs() < 1e-9);
     // A sliver: four nearly coplanar points.
-    let s = [
-        P3::new(0.0, 0.0, 0.0),
-        P3::new(1.0, 0.0, 0.0),
-        P3::new(0.0, 1.0, 0.0),
-        P3::new(1.0, 1.0, 1e-4),
-    ];
+    let s = [P3::new(0.0, 0.0, 0.0), P3::new(1.0, 0.0, 0.0), P3::new(0.0, 1.0, 0.0), P3::new(1.0, 1.0, 1e-4)];
     let q = tet_quality(&s);
-    assert!(
-        q.min_dihedral_deg < 0.1 && q.max_dihedral_deg > 179.9,
-        "{q:?}"
-    );
+    assert!(q.min_dihedral_deg < 0.1 && q.max_dihedral_deg > 179.9, "{q:?}");
     let all = tet_mesh_quality(&kuhn_cube());
     assert_eq!(all.len(), 6);
     assert!(all.iter().all(|q| (q.volume - 1.0 / 6.0).abs() < 1e-15));
@@ -164,10 +129,7 @@ fn validation_finds_each_surface_defect() {
     let good = icosphere(1);
     let r = validate_surface(&good);
     assert!(r.is_ok() && r.findings.is_empty(), "{r}");
-    assert_eq!(
-        (r.stats.boundary, r.stats.non_manifold, r.stats.components),
-        (0, 0, 1)
-    );
+    assert_eq!((r.stats.boundary, r.stats.non_manifold, r.stats.components), (0, 0, 1));
 
     let mut s = good.clone();
     s.points[3].x = f64::NAN;
@@ -180,14 +142,8 @@ fn validation_finds_each_surface_defect() {
     s.triangles[7] = [0, 1, 999];
     let r = validate_surface(&s);
     assert_eq!(r.count("G102"), 1);
-    assert_eq!(
-        r.with_code("G102").next().unwrap().entity,
-        Entity::Triangle(7)
-    );
-    assert!(
-        r.count("G107") > 0,
-        "removing the triangle from topology opens the surface"
-    );
+    assert_eq!(r.with_code("G102").next().unwrap().entity, Entity::Triangle(7));
+    assert!(r.count("G107") > 0, "removing the triangle from topology opens the surface");
     assert!(!r.is_ok());
 
     let mut s = good.clone();
@@ -202,11 +158,7 @@ fn validation_finds_each_surface_defect() {
     s.triangles.push([n - 3, n - 2, n - 1]);
     let r = validate_surface(&s);
     assert_eq!(r.count("G104"), 1);
-    assert_eq!(
-        r.count("G108"),
-        2,
-        "collinear triangle is its own component"
-    );
+    assert_eq!(r.count("G108"), 2, "collinear triangle is its own component");
 
     let mut s = good.clone();
     let [a, b, _] = s.triangles[0];
@@ -260,10 +212,7 @@ fn validation_finds_each_tet_defect() {
     let r = validate_tet_mesh(&m);
     assert_eq!(r.count("G111"), 1);
     assert_eq!(r.with_code("G111").next().unwrap().entity, Entity::Tet(1));
-    assert_eq!(
-        r.with_code("G111").next().unwrap().severity,
-        Severity::Error
-    );
+    assert_eq!(r.with_code("G111").next().unwrap().severity, Severity::Error);
 
     let mut m = good.clone();
     m.tets[0][3] = 42;
@@ -291,11 +240,7 @@ fn validation_finds_each_tet_defect() {
 
     let mut m: TetMesh = good.clone();
     let off = m.points.len() as u32;
-    m.points.extend(
-        good.points
-            .iter()
-            .map(|p| p + msml_geom::V3::new(5.0, 0.0, 0.0)),
-    );
+    m.points.extend(good.points.iter().map(|p| p + msml_geom::V3::new(5.0, 0.0, 0.0)));
     m.tets.extend(good.tets.iter().map(|t| t.map(|v| v + off)));
     let r = validate_tet_mesh(&m);
     assert_eq!(r.count("G108"), 2);

@@ -39,38 +39,23 @@ fn cpu_seconds() -> f64 {
     // Fields after the command name `(…)`: utime and stime are the 12th and 13th.
     let rest = s.rsplit(')').next().unwrap_or("");
     let f: Vec<&str> = rest.split_whitespace().collect();
-    let tick = |i: usize| {
-        f.get(i)
-            .and_then(|x| x.parse::<f64>().ok())
-            .unwrap_or(f64::NAN)
-            / 100.0
-    };
+    let tick = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(f64::NAN) / 100.0;
     tick(11) + tick(12)
 }
 
 /// The labelled `.inp` of the shared CGAL mesh, written by the MVR producer operator.
 fn labelled_inp(dir: &Path) -> PathBuf {
-    let reg =
-        find_operator("vtuToHf3inpIncMVmatIDsProducer").expect("msml-mvr registers the producer");
+    let reg = find_operator("vtuToHf3inpIncMVmatIDsProducer").expect("msml-mvr registers the producer");
     let mut inputs = BTreeMap::new();
-    inputs.insert(
-        "volume".to_string(),
-        Value::File(shared(
-            "data/mitral/P0067/msml-reference/mvVolumeMesh3D_CGAL.vtk",
-        )),
-    );
-    inputs.insert(
-        "surface".to_string(),
-        Value::File(shared("data/mitral/P0067/segmentation.vtp")),
-    );
+    inputs
+        .insert("volume".to_string(), Value::File(shared("data/mitral/P0067/msml-reference/mvVolumeMesh3D_CGAL.vtk")));
+    inputs.insert("surface".to_string(), Value::File(shared("data/mitral/P0067/segmentation.vtp")));
     let params = BTreeMap::new();
     let target = dir.join("mvVolumeMesh3D_CGAL_labelled.inp");
     let mut targets = BTreeMap::new();
     targets.insert("inpMeshFile".to_string(), target.clone());
     let mut ctx = TaskContext::new("producer", &inputs, &params, &targets, dir, &SilentReporter);
-    (reg.make)()
-        .run(&mut ctx)
-        .expect("producer runs on the shared data");
+    (reg.make)().run(&mut ctx).expect("producer runs on the shared data");
     for (tmp, fin) in ctx.finish().1 {
         std::fs::rename(tmp, fin).unwrap();
     }
@@ -78,10 +63,7 @@ fn labelled_inp(dir: &Path) -> PathBuf {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| !a.starts_with("--"))
-        .collect();
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
     let direct = args.iter().any(|a| a == "Direct");
     let steps: Option<u32> = args.iter().find_map(|a| a.parse().ok());
     let dir = tempfile::tempdir().unwrap();
@@ -122,11 +104,7 @@ fn main() {
     let cpu0 = cpu_seconds();
     let out = solve_scene_file(
         &scene_path,
-        &mut SolveHooks {
-            progress: &mut progress,
-            log: &mut log,
-            cancelled: &cancelled,
-        },
+        &mut SolveHooks { progress: &mut progress, log: &mut log, cancelled: &cancelled },
     )
     .unwrap_or_else(|e| panic!("solve failed: {e}"));
     let total = t1.elapsed().as_secs_f64();
@@ -138,20 +116,12 @@ fn main() {
         "P0067 scenario ({} solver, {} steps, contact {}, ChordaePullStrength {})",
         scene.solver_name, out.steps, scene.chance_of_contact, scene.chordae_pull_strength
     );
-    println!(
-        "  labelling (.inp producer)   {t_label:8.2} s, VmHWM before solve {hwm_before:.0} MiB"
-    );
+    println!("  labelling (.inp producer)   {t_label:8.2} s, VmHWM before solve {hwm_before:.0} MiB");
     println!(
         "  solve total                 {total:8.2} s wall, {cpu:.2} s CPU (load average {})",
-        load.split_whitespace()
-            .take(3)
-            .collect::<Vec<_>>()
-            .join(" ")
+        load.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
     );
-    println!(
-        "  assembly                    {:8.2} s",
-        out.assembly_seconds
-    );
+    println!("  assembly                    {:8.2} s", out.assembly_seconds);
     println!(
         "  factorisations              {:8.2} s ({} factorisations)",
         out.factorisation_seconds, out.factorisations
@@ -166,16 +136,9 @@ fn main() {
     println!("  peak memory (VmHWM)         {hwm:8.0} MiB");
 
     // Series: contact area, largest displacement per output step.
-    let side = msml_geom::series::SeriesIndex::read(&msml_geom::series::SeriesIndex::sidecar_path(
-        &out.index,
-    ))
-    .unwrap();
+    let side = msml_geom::series::SeriesIndex::read(&msml_geom::series::SeriesIndex::sidecar_path(&out.index)).unwrap();
     println!("  step   t[s]  max|u|[mm]  contact[mm²]  PCG its");
-    for s in side
-        .steps
-        .iter()
-        .filter(|s| s.step % 20 == 0 || s.step == out.steps as u32)
-    {
+    for s in side.steps.iter().filter(|s| s.step % 20 == 0 || s.step == out.steps as u32) {
         println!(
             "  {:4} {:6.2} {:10.3} {:12.2} {:8}",
             s.step,
@@ -202,11 +165,7 @@ fn main() {
     let (mut worst_hold, mut worst_ramp) = (0.0f64, 0.0f64);
     for (s, file) in side.steps.iter().zip(&out.files) {
         let g = msml_geom::io::read_grid(file).unwrap();
-        let u = [
-            g.point_data.get("u0").unwrap(),
-            g.point_data.get("u1").unwrap(),
-            g.point_data.get("u2").unwrap(),
-        ];
+        let u = [g.point_data.get("u0").unwrap(), g.point_data.get("u1").unwrap(), g.point_data.get("u2").unwrap()];
         let ramp = s.time.min(1.0);
         for &(n, d) in &sut {
             for k in 0..3 {
@@ -219,5 +178,8 @@ fn main() {
             }
         }
     }
-    println!("  suture nodes {}: |u − t·d| max during ramp {worst_ramp:.3e} mm, |u − d| max for t ≥ 1 s {worst_hold:.3e} mm", sut.len());
+    println!(
+        "  suture nodes {}: |u − t·d| max during ramp {worst_ramp:.3e} mm, |u − d| max for t ≥ 1 s {worst_hold:.3e} mm",
+        sut.len()
+    );
 }

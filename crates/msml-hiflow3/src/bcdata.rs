@@ -31,21 +31,10 @@ pub enum BcDataError {
     Io { file: String, message: String },
     /// Malformed XML.
     #[error("{file}:{line}:{column}: E501: malformed XML: {message}")]
-    Xml {
-        file: String,
-        line: u32,
-        column: u32,
-        message: String,
-    },
+    Xml { file: String, line: u32, column: u32, message: String },
     /// A number list does not parse.
     #[error("{file}:{line}:{column}: E502: <{key}>: {message}")]
-    Value {
-        file: String,
-        key: String,
-        line: u32,
-        column: u32,
-        message: String,
-    },
+    Value { file: String, key: String, line: u32, column: u32, message: String },
     /// The declared count does not match the data.
     #[error("{file}:{line}:{column}: E503: <{block}> declares {declared} points but <{key}> holds {found} values ({expected} expected)")]
     Count {
@@ -64,36 +53,14 @@ pub enum BcDataError {
 }
 
 const BLOCKS: [(&str, &str, &str, &str); 3] = [
-    (
-        "FixedConstraintsBCs",
-        "NumberOfFixedDirichletPoints",
-        "fDPoints",
-        "fDisplacements",
-    ),
-    (
-        "DisplacementConstraintsBCs",
-        "NumberOfDisplacedDirichletPoints",
-        "dDPoints",
-        "dDisplacements",
-    ),
-    (
-        "NeumannForceBCs",
-        "NumberOfNeumannForceBCs",
-        "nBCPoints",
-        "nBCForce_ScaleAndDirection",
-    ),
+    ("FixedConstraintsBCs", "NumberOfFixedDirichletPoints", "fDPoints", "fDisplacements"),
+    ("DisplacementConstraintsBCs", "NumberOfDisplacedDirichletPoints", "dDPoints", "dDisplacements"),
+    ("NeumannForceBCs", "NumberOfNeumannForceBCs", "nBCPoints", "nBCForce_ScaleAndDirection"),
 ];
 
 fn fmt_list(v: &[[f64; 3]]) -> String {
     v.iter()
-        .map(|p| {
-            format!(
-                "{:.15},{:.15},{:.15}",
-                clean(p[0]),
-                clean(p[1]),
-                clean(p[2])
-            )
-        })
+        .map(|p| format!("{:.15},{:.15},{:.15}", clean(p[0]), clean(p[1]), clean(p[2])))
         .collect::<Vec<_>>()
         .join(";")
 }
@@ -128,28 +95,24 @@ impl BcData {
 
     /// Parse a BC data file's text; `file` names it in errors.
     pub fn parse(src: &str, file: &str) -> Result<BcData, BcDataError> {
-        let root =
-            xmltree::parse(src.as_bytes()).map_err(|(line, column, message)| BcDataError::Xml {
-                file: file.into(),
-                line,
-                column,
-                message,
-            })?;
+        let root = xmltree::parse(src.as_bytes()).map_err(|(line, column, message)| BcDataError::Xml {
+            file: file.into(),
+            line,
+            column,
+            message,
+        })?;
         let bc = if root.name == "BCData" {
             &root
         } else {
-            root.child("BCData").ok_or_else(|| BcDataError::Missing {
-                file: file.into(),
-                path: "Param/BCData".into(),
-            })?
+            root.child("BCData")
+                .ok_or_else(|| BcDataError::Missing { file: file.into(), path: "Param/BCData".into() })?
         };
         let mut out = BcData::default();
         for (k, (block, count, pts, vecs)) in BLOCKS.iter().enumerate() {
             let Some(b) = bc.child(block) else { continue };
-            let n_node = b.child(count).ok_or_else(|| BcDataError::Missing {
-                file: file.into(),
-                path: format!("{block}/{count}"),
-            })?;
+            let n_node = b
+                .child(count)
+                .ok_or_else(|| BcDataError::Missing { file: file.into(), path: format!("{block}/{count}") })?;
             let declared: usize = n_node.text.trim().parse().map_err(|_| BcDataError::Value {
                 file: file.into(),
                 key: count.to_string(),
@@ -162,10 +125,7 @@ impl BcData {
                     if declared == 0 {
                         return Ok(Vec::new());
                     }
-                    return Err(BcDataError::Missing {
-                        file: file.into(),
-                        path: format!("{block}/{key}"),
-                    });
+                    return Err(BcDataError::Missing { file: file.into(), path: format!("{block}/{key}") });
                 };
                 let vals = parse_numbers(node, key, file)?;
                 if vals.len() != declared * 3 {
@@ -193,10 +153,8 @@ impl BcData {
 
     /// Read a BC data file.
     pub fn read(path: &Path) -> Result<BcData, BcDataError> {
-        let src = std::fs::read_to_string(path).map_err(|e| BcDataError::Io {
-            file: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let src = std::fs::read_to_string(path)
+            .map_err(|e| BcDataError::Io { file: path.display().to_string(), message: e.to_string() })?;
         Self::parse(&src, &path.display().to_string())
     }
 }
@@ -247,32 +205,14 @@ mod tests {
     #[test]
     fn reads_the_reference_file() {
         let bc = BcData::parse(&reference(), "bcdata.xml").unwrap();
-        assert_eq!(
-            (bc.fixed.len(), bc.displaced.len(), bc.forces.len()),
-            (0, 34, 16)
-        );
+        assert_eq!((bc.fixed.len(), bc.displaced.len(), bc.forces.len()), (0, 34, 16));
         let (p, d) = bc.displaced[0];
-        assert!(
-            (p[0] - 68.812271118164062).abs() < 1e-12 && (p[2] - 110.520683288574219).abs() < 1e-12
-        );
-        assert!(
-            (d[0] - 4.160).abs() < 1e-3
-                && (d[1] - 1.307).abs() < 1e-3
-                && (d[2] - 1.171).abs() < 1e-3,
-            "{d:?}"
-        );
-        let lens: Vec<f64> = bc
-            .forces
-            .iter()
-            .map(|f| (f.1[0].powi(2) + f.1[1].powi(2) + f.1[2].powi(2)).sqrt())
-            .collect();
-        let (lo, hi) = lens
-            .iter()
-            .fold((f64::MAX, 0.0f64), |a, &x| (a.0.min(x), a.1.max(x)));
-        assert!(
-            (lo - 18.2).abs() < 0.1 && (hi - 34.0).abs() < 0.1,
-            "{lo} {hi}"
-        );
+        assert!((p[0] - 68.812271118164062).abs() < 1e-12 && (p[2] - 110.520683288574219).abs() < 1e-12);
+        assert!((d[0] - 4.160).abs() < 1e-3 && (d[1] - 1.307).abs() < 1e-3 && (d[2] - 1.171).abs() < 1e-3, "{d:?}");
+        let lens: Vec<f64> =
+            bc.forces.iter().map(|f| (f.1[0].powi(2) + f.1[1].powi(2) + f.1[2].powi(2)).sqrt()).collect();
+        let (lo, hi) = lens.iter().fold((f64::MAX, 0.0f64), |a, &x| (a.0.min(x), a.1.max(x)));
+        assert!((lo - 18.2).abs() < 0.1 && (hi - 34.0).abs() < 0.1, "{lo} {hi}");
     }
 
     #[test]
@@ -286,15 +226,7 @@ mod tests {
         }
         let xml = bc.to_xml();
         assert!(
-            !xml.contains('e')
-                || !xml
-                    .split("<dDPoints>")
-                    .nth(1)
-                    .unwrap()
-                    .split('<')
-                    .next()
-                    .unwrap()
-                    .contains('e')
+            !xml.contains('e') || !xml.split("<dDPoints>").nth(1).unwrap().split('<').next().unwrap().contains('e')
         );
         assert!(xml.contains("<NumberOfFixedDirichletPoints>0</NumberOfFixedDirichletPoints>"));
     }
@@ -303,21 +235,10 @@ mod tests {
     fn tolerant_reading_and_count_errors() {
         let src = "<Param><BCData><DisplacementConstraintsBCs>\n<NumberOfDisplacedDirichletPoints>2</NumberOfDisplacedDirichletPoints>\n<dDPoints> 1e0, 2 ,3;\n 4,5,6; </dDPoints>\n<dDisplacements>0,0,1.5E-1;0,0,0</dDisplacements></DisplacementConstraintsBCs></BCData></Param>";
         let bc = BcData::parse(src, "t.xml").unwrap();
-        assert_eq!(
-            bc.displaced,
-            vec![
-                ([1.0, 2.0, 3.0], [0.0, 0.0, 0.15]),
-                ([4.0, 5.0, 6.0], [0.0, 0.0, 0.0])
-            ]
-        );
+        assert_eq!(bc.displaced, vec![([1.0, 2.0, 3.0], [0.0, 0.0, 0.15]), ([4.0, 5.0, 6.0], [0.0, 0.0, 0.0])]);
         let bad = src.replace(">2<", ">3<");
         let e = BcData::parse(&bad, "t.xml").unwrap_err().to_string();
-        assert!(
-            e.contains("E503")
-                && e.contains("DisplacementConstraintsBCs")
-                && e.contains("t.xml:3:1"),
-            "{e}"
-        );
+        assert!(e.contains("E503") && e.contains("DisplacementConstraintsBCs") && e.contains("t.xml:3:1"), "{e}");
         let bad = src.replace("4,5,6", "4,x,6");
         let e = BcData::parse(&bad, "t.xml").unwrap_err().to_string();
         assert!(e.contains("E502") && e.contains("`x`"), "{e}");

@@ -58,18 +58,12 @@ fn r(x: f64) -> String {
 impl CcxDeck {
     /// Render the deck.
     pub fn to_inp(&self) -> String {
-        let mut s = String::from(
-            "** written by msml (calculix exporter); units mm, s, kPa, mN\n*NODE, NSET=NALL\n",
-        );
+        let mut s = String::from("** written by msml (calculix exporter); units mm, s, kPa, mN\n*NODE, NSET=NALL\n");
         for (i, p) in self.nodes.iter().enumerate() {
             let _ = writeln!(s, "{}, {}, {}, {}", i + 1, r(p[0]), r(p[1]), r(p[2]));
         }
         let quadratic = self.elements.first().is_some_and(|e| e.len() == 10);
-        let _ = writeln!(
-            s,
-            "*ELEMENT, TYPE={}, ELSET=EALL",
-            if quadratic { "C3D10" } else { "C3D4" }
-        );
+        let _ = writeln!(s, "*ELEMENT, TYPE={}, ELSET=EALL", if quadratic { "C3D10" } else { "C3D4" });
         for (i, e) in self.elements.iter().enumerate() {
             let ids: Vec<String> = e.iter().map(|n| (n + 1).to_string()).collect();
             if quadratic {
@@ -88,12 +82,7 @@ impl CcxDeck {
         match self.dynamic {
             None => s.push_str("*STEP\n*STATIC\n"),
             Some((dt, t)) => {
-                let _ = writeln!(
-                    s,
-                    "*STEP, INC=100000\n*DYNAMIC, DIRECT\n{}, {}",
-                    r(dt),
-                    r(t)
-                );
+                let _ = writeln!(s, "*STEP, INC=100000\n*DYNAMIC, DIRECT\n{}, {}", r(dt), r(t));
             }
         }
         if !self.displacements.is_empty() {
@@ -206,13 +195,7 @@ msml_core::inventory::submit! {
 fn ccx_err(code: &'static str, e: &SceneElement<Value>, msg: String) -> OperatorError {
     OperatorError::domain(
         code,
-        format!(
-            "{}:{}:{}: <{}>: {msg}",
-            e.span.file.display(),
-            e.span.line,
-            e.span.column,
-            e.tag
-        ),
+        format!("{}:{}:{}: <{}>: {msg}", e.span.file.display(), e.span.line, e.span.column, e.tag),
     )
 }
 
@@ -223,11 +206,7 @@ fn ccx_floats(e: &SceneElement<Value>, name: &str) -> Result<Vec<f64>, OperatorE
         Some(Value::Float(x)) => Ok(vec![*x]),
         Some(Value::Int(x)) => Ok(vec![*x as f64]),
         Some(Value::UInt(x)) => Ok(vec![*x as f64]),
-        Some(other) => Err(ccx_err(
-            "E552",
-            e,
-            format!("`{name}`: expected numbers, got {other:?}"),
-        )),
+        Some(other) => Err(ccx_err("E552", e, format!("`{name}`: expected numbers, got {other:?}"))),
         None => Err(ccx_err("E551", e, format!("has no `{name}`"))),
     }
 }
@@ -235,11 +214,7 @@ fn ccx_floats(e: &SceneElement<Value>, name: &str) -> Result<Vec<f64>, OperatorE
 fn ccx_triplets(e: &SceneElement<Value>, name: &str) -> Result<Vec<[f64; 3]>, OperatorError> {
     let v = ccx_floats(e, name)?;
     if v.len() % 3 != 0 {
-        return Err(ccx_err(
-            "E553",
-            e,
-            format!("`{name}`: {} values is not a multiple of 3", v.len()),
-        ));
+        return Err(ccx_err("E553", e, format!("`{name}`: {} values is not a multiple of 3", v.len())));
     }
     Ok(v.chunks(3).map(|c| [c[0], c[1], c[2]]).collect())
 }
@@ -256,10 +231,7 @@ fn ccx_pair(
         n => Err(ccx_err(
             "E554",
             e,
-            format!(
-                "{} points but {n} vectors (give one vector, or one per point)",
-                points.len()
-            ),
+            format!("{} points but {n} vectors (give one vector, or one per point)", points.len()),
         )),
     }
 }
@@ -271,11 +243,7 @@ fn ccx_nodes(e: &SceneElement<Value>, n_nodes: usize) -> Result<Vec<usize>, Oper
             if x >= 0.0 && x.fract() == 0.0 && (x as usize) < n_nodes {
                 Ok(x as usize)
             } else {
-                Err(ccx_err(
-                    "E555",
-                    e,
-                    format!("node index {x} is not in 0..{n_nodes}"),
-                ))
+                Err(ccx_err("E555", e, format!("node index {x} is not in 0..{n_nodes}")))
             }
         })
         .collect()
@@ -285,12 +253,7 @@ impl Exporter for CalculixExporter {
     fn export(&self, ctx: &mut ExportContext<'_>) -> Result<(), OperatorError> {
         let obj = match ctx.scene.objects.as_slice() {
             [o] => o,
-            [] => {
-                return Err(OperatorError::domain(
-                    "E556",
-                    "the scene has no object to export",
-                ))
-            }
+            [] => return Err(OperatorError::domain("E556", "the scene has no object to export")),
             _ => {
                 return Err(OperatorError::domain(
                     "E556",
@@ -298,32 +261,28 @@ impl Exporter for CalculixExporter {
                 ))
             }
         };
-        let step = ctx.environment.steps.first().ok_or_else(|| {
-            OperatorError::domain("E557", "the environment has no simulation step")
-        })?;
-        let mesh_decl = obj.mesh.as_ref().ok_or_else(|| {
-            OperatorError::domain("E558", format!("object `{}` has no <mesh>", obj.id))
-        })?;
+        let step = ctx
+            .environment
+            .steps
+            .first()
+            .ok_or_else(|| OperatorError::domain("E557", "the environment has no simulation step"))?;
+        let mesh_decl = obj
+            .mesh
+            .as_ref()
+            .ok_or_else(|| OperatorError::domain("E558", format!("object `{}` has no <mesh>", obj.id)))?;
         let Value::File(mesh_file) = &mesh_decl.mesh else {
-            return Err(OperatorError::domain(
-                "E558",
-                format!("mesh `{}`: expected a mesh file", mesh_decl.id),
-            ));
+            return Err(OperatorError::domain("E558", format!("mesh `{}`: expected a mesh file", mesh_decl.id)));
         };
-        let grid =
-            msml_geom::io::read_grid(mesh_file).map_err(|e| OperatorError::file(mesh_file, e))?;
-        let p1 = crate::solve::fem_mesh(&grid, &mesh_file.display().to_string())
-            .map_err(OperatorError::from)?;
+        let grid = msml_geom::io::read_grid(mesh_file).map_err(|e| OperatorError::file(mesh_file, e))?;
+        let p1 = crate::solve::fem_mesh(&grid, &mesh_file.display().to_string()).map_err(OperatorError::from)?;
         let quadratic = mesh_decl.kind == "quadraticTet";
         let mesh = if quadratic { p1.elevate_p2() } else { p1 };
 
         // Material.
-        let region = obj.regions.first().ok_or_else(|| {
-            OperatorError::domain(
-                "E559",
-                format!("object `{}` has no material region", obj.id),
-            )
-        })?;
+        let region = obj
+            .regions
+            .first()
+            .ok_or_else(|| OperatorError::domain("E559", format!("object `{}` has no material region", obj.id)))?;
         let (mut young, mut poisson, mut density) = (None, None, 1.0);
         for e in &region.elements {
             match e.tag.as_str() {
@@ -334,11 +293,7 @@ impl Exporter for CalculixExporter {
                 "mass" => density = ccx_floats(e, "massDensity")?[0],
                 "materialID" => {}
                 other => {
-                    return Err(ccx_err(
-                        "E560",
-                        e,
-                        format!("<{other}> is not a material the calculix exporter writes"),
-                    ))
+                    return Err(ccx_err("E560", e, format!("<{other}> is not a material the calculix exporter writes")))
                 }
             }
         }
@@ -349,22 +304,23 @@ impl Exporter for CalculixExporter {
             ));
         };
         if !(young > 0.0) || !(poisson > -1.0 && poisson < 0.5) {
-            return Err(OperatorError::domain("E561", format!("region `{}`: youngModulus {young} must be > 0 and poissonRatio {poisson} in (-1, 0.5)", region.id)));
+            return Err(OperatorError::domain(
+                "E561",
+                format!(
+                    "region `{}`: youngModulus {young} must be > 0 and poissonRatio {poisson} in (-1, 0.5)",
+                    region.id
+                ),
+            ));
         }
         let pull = match ctx.environment.solver.extra.get("hf3_ChordaePullStrength") {
-            Some(v) => v.trim().parse::<f64>().map_err(|_| {
-                OperatorError::param("hf3_ChordaePullStrength", format!("`{v}` is not a number"))
-            })?,
+            Some(v) => v
+                .trim()
+                .parse::<f64>()
+                .map_err(|_| OperatorError::param("hf3_ChordaePullStrength", format!("`{v}` is not a number")))?,
             None => 120.0,
         };
 
-        let mut deck = CcxDeck {
-            nodes: mesh.nodes().to_vec(),
-            young,
-            poisson,
-            density,
-            ..Default::default()
-        };
+        let mut deck = CcxDeck { nodes: mesh.nodes().to_vec(), young, poisson, density, ..Default::default() };
         deck.elements = (0..mesh.n_tets()).map(|t| mesh.tet(t).to_vec()).collect();
         let n_nodes = mesh.n_nodes();
         let mut displaced = Vec::new();

@@ -62,10 +62,7 @@ fn num(v: &Value, what: &str) -> Result<f64, OperatorError> {
         Value::UInt(x) => Ok(*x as f64),
         Value::ListF(l) if l.len() == 1 => Ok(l[0]),
         Value::ListI(l) if l.len() == 1 => Ok(l[0] as f64),
-        other => Err(OperatorError::domain(
-            "E530",
-            format!("{what}: expected a number, got {other:?}"),
-        )),
+        other => Err(OperatorError::domain("E530", format!("{what}: expected a number, got {other:?}"))),
     }
 }
 
@@ -75,10 +72,7 @@ fn floats(v: &Value, what: &str) -> Result<Vec<f64>, OperatorError> {
         Value::ListI(l) => Ok(l.iter().map(|&x| x as f64).collect()),
         Value::Float(x) => Ok(vec![*x]),
         Value::Int(x) => Ok(vec![*x as f64]),
-        other => Err(OperatorError::domain(
-            "E530",
-            format!("{what}: expected a list of numbers, got {other:?}"),
-        )),
+        other => Err(OperatorError::domain("E530", format!("{what}: expected a list of numbers, got {other:?}"))),
     }
 }
 
@@ -86,22 +80,12 @@ fn param<'a>(e: &'a SceneElement<Value>, name: &str) -> Result<&'a Value, Operat
     e.params.get(name).ok_or_else(|| {
         OperatorError::domain(
             "E531",
-            format!(
-                "{}:{}:{}: <{}> has no `{name}`",
-                e.span.file.display(),
-                e.span.line,
-                e.span.column,
-                e.tag
-            ),
+            format!("{}:{}:{}: <{}> has no `{name}`", e.span.file.display(), e.span.line, e.span.column, e.tag),
         )
     })
 }
 
-fn triplets(
-    v: &[f64],
-    what: &str,
-    e: &SceneElement<Value>,
-) -> Result<Vec<[f64; 3]>, OperatorError> {
+fn triplets(v: &[f64], what: &str, e: &SceneElement<Value>) -> Result<Vec<[f64; 3]>, OperatorError> {
     if v.len() % 3 != 0 {
         return Err(OperatorError::domain(
             "E532",
@@ -150,38 +134,21 @@ fn bc_for_step(
     for g in obj.constraints.iter().filter(|g| g.for_step == step) {
         for e in &g.elements {
             match e.tag.as_str() {
-                "mvGeometryConstraint" => {
-                    geometry = Some(floats(param(e, "mvGeometry")?, "mvGeometry")?)
-                }
+                "mvGeometryConstraint" => geometry = Some(floats(param(e, "mvGeometry")?, "mvGeometry")?),
                 "displacedPointsConstraint" => {
                     let p = triplets(&floats(param(e, "points")?, "points")?, "points", e)?;
-                    let d = triplets(
-                        &floats(param(e, "displacements")?, "displacements")?,
-                        "displacements",
-                        e,
-                    )?;
+                    let d = triplets(&floats(param(e, "displacements")?, "displacements")?, "displacements", e)?;
                     bc.displaced.extend(pair(p, d, e)?);
                 }
                 "displacementConstraint" => {
-                    let idx: Vec<i64> = floats(param(e, "indices")?, "indices")?
-                        .iter()
-                        .map(|&x| x as i64)
-                        .collect();
+                    let idx: Vec<i64> = floats(param(e, "indices")?, "indices")?.iter().map(|&x| x as i64).collect();
                     let p = node_coords(&idx)?;
-                    let d = triplets(
-                        &floats(param(e, "displacement")?, "displacement")?,
-                        "displacement",
-                        e,
-                    )?;
+                    let d = triplets(&floats(param(e, "displacement")?, "displacement")?, "displacement", e)?;
                     bc.displaced.extend(pair(p, d, e)?);
                 }
                 "fixedConstraint" => {
-                    let idx: Vec<i64> = floats(param(e, "indices")?, "indices")?
-                        .iter()
-                        .map(|&x| x as i64)
-                        .collect();
-                    bc.fixed
-                        .extend(node_coords(&idx)?.into_iter().map(|p| (p, [0.0; 3])));
+                    let idx: Vec<i64> = floats(param(e, "indices")?, "indices")?.iter().map(|&x| x as i64).collect();
+                    bc.fixed.extend(node_coords(&idx)?.into_iter().map(|p| (p, [0.0; 3])));
                 }
                 "pointwiseForceConstraint" => {
                     let p = triplets(&floats(param(e, "points")?, "points")?, "points", e)?;
@@ -231,12 +198,7 @@ impl Exporter for Hiflow3Exporter {
         let env = ctx.environment;
         let obj = match scene.objects.as_slice() {
             [o] => o,
-            [] => {
-                return Err(OperatorError::domain(
-                    "E536",
-                    "the scene has no object to export",
-                ))
-            }
+            [] => return Err(OperatorError::domain("E536", "the scene has no object to export")),
             _ => {
                 return Err(OperatorError::domain(
                     "E536",
@@ -244,22 +206,19 @@ impl Exporter for Hiflow3Exporter {
                 ))
             }
         };
-        let step = env.steps.first().ok_or_else(|| {
-            OperatorError::domain("E537", "the environment has no simulation step")
-        })?;
+        let step =
+            env.steps.first().ok_or_else(|| OperatorError::domain("E537", "the environment has no simulation step"))?;
         let out_dir = ctx.task.out_dir().to_path_buf();
-        let mesh_decl = obj.mesh.as_ref().ok_or_else(|| {
-            OperatorError::domain("E538", format!("object `{}` has no <mesh>", obj.id))
-        })?;
+        let mesh_decl = obj
+            .mesh
+            .as_ref()
+            .ok_or_else(|| OperatorError::domain("E538", format!("object `{}` has no <mesh>", obj.id)))?;
         let mesh_file = match &mesh_decl.mesh {
             Value::File(p) => p.clone(),
             other => {
                 return Err(OperatorError::domain(
                     "E538",
-                    format!(
-                        "mesh `{}`: expected a mesh file, got {other:?}",
-                        mesh_decl.id
-                    ),
+                    format!("mesh `{}`: expected a mesh file, got {other:?}", mesh_decl.id),
                 ))
             }
         };
@@ -267,10 +226,7 @@ impl Exporter for Hiflow3Exporter {
         let mut mesh_rel = relative_inside(&out_dir, &mesh_file);
         if mesh_rel.is_none() {
             // A mesh outside the output folder is copied in, so the scene stays self-contained.
-            let ext = mesh_file
-                .extension()
-                .map(|e| e.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "inp".into());
+            let ext = mesh_file.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_else(|| "inp".into());
             let name = format!("{}_{}_mesh.{ext}", ctx.namebase, obj.id);
             let staged = ctx.task.side_file(&name)?;
             std::fs::copy(&mesh_file, &staged).map_err(|e| OperatorError::file(&mesh_file, e))?;
@@ -286,12 +242,10 @@ impl Exporter for Hiflow3Exporter {
         hf.mesh_filename = mesh_rel.to_string_lossy().replace('\\', "/");
 
         // Material.
-        let region = obj.regions.first().ok_or_else(|| {
-            OperatorError::domain(
-                "E539",
-                format!("object `{}` has no material region", obj.id),
-            )
-        })?;
+        let region = obj
+            .regions
+            .first()
+            .ok_or_else(|| OperatorError::domain("E539", format!("object `{}` has no material region", obj.id)))?;
         let mut e_mod = None;
         let mut nu = None;
         for e in &region.elements {
@@ -320,7 +274,10 @@ impl Exporter for Hiflow3Exporter {
             }
         };
         if !(e_mod > 0.0) || !(nu > -1.0 && nu < 0.5) {
-            return Err(OperatorError::domain("E540", format!("region `{}`: youngModulus {e_mod} must be > 0 and poissonRatio {nu} in (-1, 0.5)", region.id)));
+            return Err(OperatorError::domain(
+                "E540",
+                format!("region `{}`: youngModulus {e_mod} must be > 0 and poissonRatio {nu} in (-1, 0.5)", region.id),
+            ));
         }
         hf.lambda = e_mod * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
         hf.mu = e_mod / (2.0 * (1.0 + nu));
@@ -328,12 +285,7 @@ impl Exporter for Hiflow3Exporter {
         // Environment.
         let s = &env.solver;
         let canon = |k, v: &str| msml_core::features::normalise(k, v);
-        hf.solver_name = match canon(
-            msml_core::features::EnumKind::LinearSolver,
-            &s.linear_solver,
-        )
-        .as_str()
-        {
+        hf.solver_name = match canon(msml_core::features::EnumKind::LinearSolver, &s.linear_solver).as_str() {
             "iterativeCG" => "CG".into(),
             "direct" => "Direct".into(),
             other => {
@@ -343,10 +295,7 @@ impl Exporter for Hiflow3Exporter {
                 ))
             }
         };
-        hf.preconditioner_name = canon(
-            msml_core::features::EnumKind::Preconditioner,
-            &s.preconditioner,
-        );
+        hf.preconditioner_name = canon(msml_core::features::EnumKind::Preconditioner, &s.preconditioner);
         hf.platform = s.processing_unit.clone();
         hf.rayleigh_alpha = s.damping_rayleigh_mass;
         hf.rayleigh_beta = s.damping_rayleigh_stiffness;
@@ -360,11 +309,7 @@ impl Exporter for Hiflow3Exporter {
         hf.pressure_end_time = 20.0;
         hf.chordae_pull_strength = 120.0;
         hf.output_path_and_prefix = "SimResults/hf3_elastsim_".into();
-        let contact_switch = s
-            .extra
-            .get("hf3_chanceOfContactBoolean")
-            .map(|v| v.trim() == "1")
-            .unwrap_or(false);
+        let contact_switch = s.extra.get("hf3_chanceOfContactBoolean").map(|v| v.trim() == "1").unwrap_or(false);
         hf.chance_of_contact = contact_switch;
 
         // Node coordinates for index-based constraints.
@@ -373,26 +318,19 @@ impl Exporter for Hiflow3Exporter {
             let g = match grid.get() {
                 Some(g) => g,
                 None => {
-                    let g = msml_geom::io::read_grid(&mesh_file)
-                        .map_err(|e| OperatorError::file(&mesh_file, e))?;
+                    let g = msml_geom::io::read_grid(&mesh_file).map_err(|e| OperatorError::file(&mesh_file, e))?;
                     let _ = grid.set(g);
                     grid.get().expect("just set")
                 }
             };
             idx.iter()
                 .map(|&i| {
-                    g.points
-                        .get(usize::try_from(i).unwrap_or(usize::MAX))
-                        .map(|p| [p.x, p.y, p.z])
-                        .ok_or_else(|| {
-                            OperatorError::domain(
-                                "E542",
-                                format!(
-                                    "node index {i} is out of range (mesh has {} nodes)",
-                                    g.points.len()
-                                ),
-                            )
-                        })
+                    g.points.get(usize::try_from(i).unwrap_or(usize::MAX)).map(|p| [p.x, p.y, p.z]).ok_or_else(|| {
+                        OperatorError::domain(
+                            "E542",
+                            format!("node index {i} is out of range (mesh has {} nodes)", g.points.len()),
+                        )
+                    })
                 })
                 .collect()
         };
@@ -404,10 +342,7 @@ impl Exporter for Hiflow3Exporter {
                     if g.len() != 4 {
                         return Err(OperatorError::domain(
                             "E543",
-                            format!(
-                                "mvGeometryConstraint: expected [x, y, z, r], got {} values",
-                                g.len()
-                            ),
+                            format!("mvGeometryConstraint: expected [x, y, z, r], got {} values", g.len()),
                         ));
                     }
                     hf.upper_mv_center_point = Some([g[0], g[1], g[2]]);
@@ -426,9 +361,8 @@ impl Exporter for Hiflow3Exporter {
                 if key == "chanceOfContactBoolean" {
                     continue;
                 }
-                hf.set_key(key, v).map_err(|m| {
-                    OperatorError::domain("E544", format!("environment attribute `{k}`: {m}"))
-                })?;
+                hf.set_key(key, v)
+                    .map_err(|m| OperatorError::domain("E544", format!("environment attribute `{k}`: {m}")))?;
             }
         }
         let scene_name = format!("{}_{}_hf3.xml", ctx.namebase, obj.id);
@@ -442,9 +376,7 @@ impl Exporter for Hiflow3Exporter {
             let script = ctx.task.side_file("Hf3Esim_Command_for_Exec.sh")?;
             std::fs::write(&script, format!("#!/bin/sh\n# Run the prepared simulation (written by msml; numParallelProcessesOnCPU=0).\ncd \"$(dirname \"$0\")\" && msml solve {scene_name}\n"))
                 .map_err(|e| OperatorError::file(&script, e))?;
-            ctx.task.info(&format!(
-                "prepared {scene_name} (numParallelProcessesOnCPU=0: not running the solver)"
-            ));
+            ctx.task.info(&format!("prepared {scene_name} (numParallelProcessesOnCPU=0: not running the solver)"));
             for id in output_ids {
                 ctx.task.set_output(&id, Value::Series(Vec::new()));
             }
@@ -453,35 +385,24 @@ impl Exporter for Hiflow3Exporter {
         // Announce only once everything a consumer needs is on disk: the (empty) index and its sidecar with the
         // material, which the post-processor reads first.
         let early = msml_geom::series::SeriesIndex {
-            material: Some(msml_geom::series::SeriesMaterial {
-                lambda_kpa: hf.lambda,
-                mu_kpa: hf.mu,
-            }),
+            material: Some(msml_geom::series::SeriesMaterial { lambda_kpa: hf.lambda, mu_kpa: hf.mu }),
             ..Default::default()
         };
         drop(msml_core::stream::SeriesWriter::create(&index)?);
-        early
-            .write_sidecar(&index)
-            .map_err(|e| OperatorError::file(&index, e))?;
+        early.write_sidecar(&index).map_err(|e| OperatorError::file(&index, e))?;
         for id in &output_ids {
             ctx.task.announce_stream(id, Value::File(index.clone()));
         }
         let mut solve_scene = hf.clone();
-        solve_scene.mesh_filename = mesh_for_solver
-            .strip_prefix(&out_dir)
-            .map(|p| p.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        solve_scene.mesh_filename =
+            mesh_for_solver.strip_prefix(&out_dir).map(|p| p.to_string_lossy().into_owned()).unwrap_or_default();
         let bc = first_bc.unwrap_or_default();
         let task = &ctx.task;
         let total = hf.max_time_step_its.max(1) as f64;
         let mut progress = |done: usize, _n: usize| task.progress(done as f64 / total);
         let mut log = |m: &str| task.info(m);
         let cancelled = || task.cancelled();
-        let mut hooks = SolveHooks {
-            progress: &mut progress,
-            log: &mut log,
-            cancelled: &cancelled,
-        };
+        let mut hooks = SolveHooks { progress: &mut progress, log: &mut log, cancelled: &cancelled };
         let outcome = solve(&solve_scene, &bc, &out_dir, &mut hooks)?;
         ctx.task.info(&format!(
             "solved {} steps in {:.1} s ({} factorisations, {} linear iterations); {} result files",

@@ -152,22 +152,10 @@ impl Default for Hf3Scene {
             vis_per_x_ts: 1,
             dirichlet_materials: [12345; 3],
             neumann: [
-                NeumannMaterial {
-                    material: 20,
-                    pressure: 3.0,
-                },
-                NeumannMaterial {
-                    material: 17,
-                    pressure: 0.0,
-                },
-                NeumannMaterial {
-                    material: 1234,
-                    pressure: 1234.5,
-                },
-                NeumannMaterial {
-                    material: 18,
-                    pressure: 0.0,
-                },
+                NeumannMaterial { material: 20, pressure: 3.0 },
+                NeumannMaterial { material: 17, pressure: 0.0 },
+                NeumannMaterial { material: 1234, pressure: 1234.5 },
+                NeumannMaterial { material: 18, pressure: 0.0 },
             ],
             pressure_start_time: 0.0,
             pressure_end_time: f64::INFINITY,
@@ -211,21 +199,10 @@ pub enum SceneError {
     Io { file: String, message: String },
     /// Malformed XML.
     #[error("{file}:{line}:{column}: E511: malformed XML: {message}")]
-    Xml {
-        file: String,
-        line: u32,
-        column: u32,
-        message: String,
-    },
+    Xml { file: String, line: u32, column: u32, message: String },
     /// A key's value has the wrong type or range.
     #[error("{file}:{line}:{column}: E512: <{key}>: {message}")]
-    Value {
-        file: String,
-        key: String,
-        line: u32,
-        column: u32,
-        message: String,
-    },
+    Value { file: String, key: String, line: u32, column: u32, message: String },
     /// A required key is absent.
     #[error("{file}: E513: required key <{key}> is missing")]
     Missing { file: String, key: String },
@@ -234,11 +211,7 @@ pub enum SceneError {
 /// Format a float the way the MSML exporter did (Python `str`-like: shortest round trip, at least one decimal).
 pub fn fmt_f64(x: f64) -> String {
     if x.is_infinite() {
-        return if x > 0.0 {
-            "1.e300".into()
-        } else {
-            "-1.e300".into()
-        };
+        return if x > 0.0 { "1.e300".into() } else { "-1.e300".into() };
     }
     let s = format!("{x}");
     if s.contains('.') || s.contains('e') || s.contains("inf") || s.contains("NaN") {
@@ -267,20 +240,14 @@ impl Hf3Scene {
             xml_text(&self.output_path_and_prefix)
         ));
         s.push_str("    <Mesh>\n");
-        s.push_str(&format!(
-            "        <Filename>{}</Filename>\n",
-            xml_text(&self.mesh_filename)
-        ));
-        s.push_str(&format!(
-            "        <BCdataFilename>{}</BCdataFilename>\n",
-            xml_text(&self.bc_data_filename)
-        ));
+        s.push_str(&format!("        <Filename>{}</Filename>\n", xml_text(&self.mesh_filename)));
+        s.push_str(&format!("        <BCdataFilename>{}</BCdataFilename>\n", xml_text(&self.bc_data_filename)));
         s.push_str(&format!("        <dispDirBCsRelease>{}</dispDirBCsRelease> <!-- 0: hold ring displacements after the 1 s ramp, 1: release -->\n", b(self.disp_dir_bcs_release)));
+        s.push_str(&format!("        <InitialRefLevel>{}</InitialRefLevel>\n", self.initial_ref_level));
         s.push_str(&format!(
-            "        <InitialRefLevel>{}</InitialRefLevel>\n",
-            self.initial_ref_level
+            "        <chanceOfContact>{}</chanceOfContact> <!-- 1: leaflet contact is simulated -->\n",
+            b(self.chance_of_contact)
         ));
-        s.push_str(&format!("        <chanceOfContact>{}</chanceOfContact> <!-- 1: leaflet contact is simulated -->\n", b(self.chance_of_contact)));
         if self.corot_form {
             s.push_str("        <corotForm>1</corotForm>\n");
         }
@@ -289,14 +256,8 @@ impl Hf3Scene {
             s.push_str("    <ExtendedOutputVisualization>0</ExtendedOutputVisualization>\n\n");
         }
         s.push_str("    <LinearAlgebra>\n");
-        s.push_str(&format!(
-            "        <Platform>{}</Platform>\n",
-            xml_text(&self.platform)
-        ));
-        s.push_str(&format!(
-            "        <NumParaProcCPU>{}</NumParaProcCPU>\n",
-            self.num_para_proc_cpu
-        ));
+        s.push_str(&format!("        <Platform>{}</Platform>\n", xml_text(&self.platform)));
+        s.push_str(&format!("        <NumParaProcCPU>{}</NumParaProcCPU>\n", self.num_para_proc_cpu));
         s.push_str(&format!(
             "        <MatAndVecImplementationCPU>{}</MatAndVecImplementationCPU>\n",
             xml_text(&self.implementations[0])
@@ -309,76 +270,37 @@ impl Hf3Scene {
             "        <VectorImplementation>{}</VectorImplementation>\n",
             xml_text(&self.implementations[2])
         ));
-        s.push_str(&format!(
-            "        <MatrixFormat>{}</MatrixFormat>\n",
-            xml_text(&self.matrix_format)
-        ));
-        s.push_str(&format!(
-            "        <NumRefLevels>{}</NumRefLevels>\n",
-            self.num_ref_levels
-        ));
+        s.push_str(&format!("        <MatrixFormat>{}</MatrixFormat>\n", xml_text(&self.matrix_format)));
+        s.push_str(&format!("        <NumRefLevels>{}</NumRefLevels>\n", self.num_ref_levels));
         s.push_str("    </LinearAlgebra>\n\n");
-        s.push_str(
-            "    <ElasticityModel> <!-- units: kPa for lambda and mu (mm, s, kPa system) -->\n",
-        );
+        s.push_str("    <ElasticityModel> <!-- units: kPa for lambda and mu (mm, s, kPa system) -->\n");
         s.push_str(&format!("        <density>{}</density>\n", f(self.density)));
         s.push_str(&format!("        <lambda>{}</lambda>\n", f(self.lambda)));
         s.push_str(&format!("        <mu>{}</mu>\n", f(self.mu)));
         s.push_str(&format!("        <gravity>{}</gravity>\n", f(self.gravity)));
-        s.push_str(&format!(
-            "        <calcVolumeSwitch>{}</calcVolumeSwitch>\n",
-            b(self.calc_volume_switch)
-        ));
+        s.push_str(&format!("        <calcVolumeSwitch>{}</calcVolumeSwitch>\n", b(self.calc_volume_switch)));
         s.push_str("    </ElasticityModel>\n\n");
+        s.push_str(&format!("    <QuadratureOrder>{}</QuadratureOrder>\n\n", self.quadrature_order));
         s.push_str(&format!(
-            "    <QuadratureOrder>{}</QuadratureOrder>\n\n",
-            self.quadrature_order
+            "    <FiniteElements>\n        <DisplacementDegree>{}</DisplacementDegree>\n    </FiniteElements>\n\n",
+            self.displacement_degree
         ));
-        s.push_str(&format!("    <FiniteElements>\n        <DisplacementDegree>{}</DisplacementDegree>\n    </FiniteElements>\n\n", self.displacement_degree));
         s.push_str("    <Instationary>\n");
-        s.push_str(&format!(
-            "        <SolveInstationary>{}</SolveInstationary>\n",
-            b(self.solve_instationary)
-        ));
-        s.push_str(&format!(
-            "        <DampingFactor>{}</DampingFactor>\n",
-            f(self.damping_factor)
-        ));
-        s.push_str(&format!(
-            "        <RayleighAlpha>{}</RayleighAlpha>\n",
-            f(self.rayleigh_alpha)
-        ));
-        s.push_str(&format!(
-            "        <RayleighBeta>{}</RayleighBeta>\n",
-            f(self.rayleigh_beta)
-        ));
-        s.push_str(&format!(
-            "        <Method>{}</Method>\n",
-            xml_text(&self.method)
-        ));
+        s.push_str(&format!("        <SolveInstationary>{}</SolveInstationary>\n", b(self.solve_instationary)));
+        s.push_str(&format!("        <DampingFactor>{}</DampingFactor>\n", f(self.damping_factor)));
+        s.push_str(&format!("        <RayleighAlpha>{}</RayleighAlpha>\n", f(self.rayleigh_alpha)));
+        s.push_str(&format!("        <RayleighBeta>{}</RayleighBeta>\n", f(self.rayleigh_beta)));
+        s.push_str(&format!("        <Method>{}</Method>\n", xml_text(&self.method)));
         s.push_str(&format!("        <DeltaT>{}</DeltaT>\n", f(self.delta_t)));
-        s.push_str(&format!(
-            "        <MaxTimeStepIts>{}</MaxTimeStepIts>\n",
-            self.max_time_step_its
-        ));
-        s.push_str(&format!(
-            "        <VisPerXTs>{}</VisPerXTs>\n",
-            self.vis_per_x_ts
-        ));
+        s.push_str(&format!("        <MaxTimeStepIts>{}</MaxTimeStepIts>\n", self.max_time_step_its));
+        s.push_str(&format!("        <VisPerXTs>{}</VisPerXTs>\n", self.vis_per_x_ts));
         s.push_str("    </Instationary>\n\n");
         s.push_str("    <Boundary>\n");
         for (i, m) in self.dirichlet_materials.iter().enumerate() {
-            s.push_str(&format!(
-                "        <DirichletMaterial{n}>{m}</DirichletMaterial{n}>\n",
-                n = i + 1
-            ));
+            s.push_str(&format!("        <DirichletMaterial{n}>{m}</DirichletMaterial{n}>\n", n = i + 1));
         }
         for (i, m) in self.neumann.iter().enumerate() {
-            s.push_str(&format!(
-                "        <NeumannMaterial{n}>{}</NeumannMaterial{n}>\n",
-                m.material,
-                n = i + 1
-            ));
+            s.push_str(&format!("        <NeumannMaterial{n}>{}</NeumannMaterial{n}>\n", m.material, n = i + 1));
             s.push_str(&format!(
                 "        <NeumannMaterial{n}Pressure>{}</NeumannMaterial{n}Pressure>\n",
                 f(m.pressure),
@@ -402,23 +324,11 @@ impl Hf3Scene {
             ));
         }
         if let Some(r) = self.av_annulus_ring_radius {
-            s.push_str(&format!(
-                "        <NeumannBC_avAnnulusRingRadius>{}</NeumannBC_avAnnulusRingRadius>\n",
-                f(r)
-            ));
+            s.push_str(&format!("        <NeumannBC_avAnnulusRingRadius>{}</NeumannBC_avAnnulusRingRadius>\n", f(r)));
         }
-        s.push_str(&format!(
-            "        <ChordaePullStrength>{}</ChordaePullStrength>\n",
-            f(self.chordae_pull_strength)
-        ));
-        s.push_str(&format!(
-            "        <ContactMaterial1>{}</ContactMaterial1>\n",
-            self.contact_materials[0]
-        ));
-        s.push_str(&format!(
-            "        <ContactMaterial2>{}</ContactMaterial2>\n",
-            self.contact_materials[1]
-        ));
+        s.push_str(&format!("        <ChordaePullStrength>{}</ChordaePullStrength>\n", f(self.chordae_pull_strength)));
+        s.push_str(&format!("        <ContactMaterial1>{}</ContactMaterial1>\n", self.contact_materials[0]));
+        s.push_str(&format!("        <ContactMaterial2>{}</ContactMaterial2>\n", self.contact_materials[1]));
         s.push_str(&format!(
             "        <ContactPenaltyFactor>{}</ContactPenaltyFactor>\n",
             f(self.contact_penalty_factor)
@@ -429,34 +339,13 @@ impl Hf3Scene {
         ));
         s.push_str("    </Boundary>\n\n");
         s.push_str("    <LinearSolver>\n");
-        s.push_str(&format!(
-            "        <SolverName>{}</SolverName>\n",
-            xml_text(&self.solver_name)
-        ));
-        s.push_str(&format!(
-            "        <MaximumIterations>{}</MaximumIterations>\n",
-            self.maximum_iterations
-        ));
-        s.push_str(&format!(
-            "        <AbsoluteTolerance>{}</AbsoluteTolerance>\n",
-            f(self.absolute_tolerance)
-        ));
-        s.push_str(&format!(
-            "        <RelativeTolerance>{}</RelativeTolerance>\n",
-            f(self.relative_tolerance)
-        ));
-        s.push_str(&format!(
-            "        <DivergenceLimit>{}</DivergenceLimit>\n",
-            f(self.divergence_limit)
-        ));
-        s.push_str(&format!(
-            "        <BasisSize>{}</BasisSize>\n",
-            self.basis_size
-        ));
-        s.push_str(&format!(
-            "        <Preconditioning>{}</Preconditioning>\n",
-            b(self.preconditioning)
-        ));
+        s.push_str(&format!("        <SolverName>{}</SolverName>\n", xml_text(&self.solver_name)));
+        s.push_str(&format!("        <MaximumIterations>{}</MaximumIterations>\n", self.maximum_iterations));
+        s.push_str(&format!("        <AbsoluteTolerance>{}</AbsoluteTolerance>\n", f(self.absolute_tolerance)));
+        s.push_str(&format!("        <RelativeTolerance>{}</RelativeTolerance>\n", f(self.relative_tolerance)));
+        s.push_str(&format!("        <DivergenceLimit>{}</DivergenceLimit>\n", f(self.divergence_limit)));
+        s.push_str(&format!("        <BasisSize>{}</BasisSize>\n", self.basis_size));
+        s.push_str(&format!("        <Preconditioning>{}</Preconditioning>\n", b(self.preconditioning)));
         s.push_str(&format!(
             "        <PreconditionerName>{}</PreconditionerName>\n",
             xml_text(&self.preconditioner_name)
@@ -465,20 +354,10 @@ impl Hf3Scene {
         s.push_str(&format!("        <ILU_p>{}</ILU_p>\n", f(self.ilu_p)));
         s.push_str("    </LinearSolver>\n\n");
         s.push_str("    <ILUPP>\n");
-        let names = [
-            "PreprocessingType",
-            "PreconditionerNumber",
-            "MaxMultilevels",
-            "MemFactor",
-            "PivotThreshold",
-            "MinPivot",
-        ];
+        let names =
+            ["PreprocessingType", "PreconditionerNumber", "MaxMultilevels", "MemFactor", "PivotThreshold", "MinPivot"];
         for (n, v) in names.iter().zip(self.ilupp) {
-            let txt = if v.fract() == 0.0 && v.abs() < 1e9 {
-                format!("{}", v as i64)
-            } else {
-                f(v)
-            };
+            let txt = if v.fract() == 0.0 && v.abs() < 1e9 { format!("{}", v as i64) } else { f(v) };
             s.push_str(&format!("        <{n}>{txt}</{n}>\n"));
         }
         s.push_str("    </ILUPP>\n</Param>\n");
@@ -487,57 +366,30 @@ impl Hf3Scene {
 
     /// Parse a scene's text (`file` names it in messages). Returns the scene and warnings for unknown keys.
     pub fn parse(src: &str, file: &str) -> Result<(Hf3Scene, Vec<SceneWarning>), SceneError> {
-        let root =
-            xmltree::parse(src.as_bytes()).map_err(|(line, column, message)| SceneError::Xml {
-                file: file.into(),
-                line,
-                column,
-                message,
-            })?;
-        let mut r = KeyReader {
-            file,
-            warnings: Vec::new(),
-            used: Vec::new(),
-        };
+        let root = xmltree::parse(src.as_bytes()).map_err(|(line, column, message)| SceneError::Xml {
+            file: file.into(),
+            line,
+            column,
+            message,
+        })?;
+        let mut r = KeyReader { file, warnings: Vec::new(), used: Vec::new() };
         let mut s = Hf3Scene::default();
-        let req = |r: &KeyReader, k: &str| SceneError::Missing {
-            file: r.file.into(),
-            key: k.into(),
-        };
+        let req = |r: &KeyReader, k: &str| SceneError::Missing { file: r.file.into(), key: k.into() };
 
-        s.output_path_and_prefix = r
-            .string(&root, "OutputPathAndPrefix")?
-            .ok_or_else(|| req(&r, "OutputPathAndPrefix"))?;
-        s.mesh_filename = r
-            .string(&root, "Mesh/Filename")?
-            .ok_or_else(|| req(&r, "Mesh/Filename"))?;
-        s.bc_data_filename = r
-            .string(&root, "Mesh/BCdataFilename")?
-            .ok_or_else(|| req(&r, "Mesh/BCdataFilename"))?;
+        s.output_path_and_prefix =
+            r.string(&root, "OutputPathAndPrefix")?.ok_or_else(|| req(&r, "OutputPathAndPrefix"))?;
+        s.mesh_filename = r.string(&root, "Mesh/Filename")?.ok_or_else(|| req(&r, "Mesh/Filename"))?;
+        s.bc_data_filename = r.string(&root, "Mesh/BCdataFilename")?.ok_or_else(|| req(&r, "Mesh/BCdataFilename"))?;
         r.flag(&root, "Mesh/dispDirBCsRelease", &mut s.disp_dir_bcs_release)?;
         r.uint(&root, "Mesh/InitialRefLevel", &mut s.initial_ref_level)?;
         r.flag(&root, "Mesh/chanceOfContact", &mut s.chance_of_contact)?;
         r.flag(&root, "Mesh/corotForm", &mut s.corot_form)?;
-        r.flag(
-            &root,
-            "ExtendedOutputVisualization",
-            &mut s.extended_output_visualization,
-        )?;
+        r.flag(&root, "ExtendedOutputVisualization", &mut s.extended_output_visualization)?;
         if let Some(v) = r.string(&root, "LinearAlgebra/Platform")? {
             s.platform = v;
         }
-        r.uint(
-            &root,
-            "LinearAlgebra/NumParaProcCPU",
-            &mut s.num_para_proc_cpu,
-        )?;
-        for (i, k) in [
-            "MatAndVecImplementationCPU",
-            "MatrixImplementation",
-            "VectorImplementation",
-        ]
-        .iter()
-        .enumerate()
+        r.uint(&root, "LinearAlgebra/NumParaProcCPU", &mut s.num_para_proc_cpu)?;
+        for (i, k) in ["MatAndVecImplementationCPU", "MatrixImplementation", "VectorImplementation"].iter().enumerate()
         {
             if let Some(v) = r.string(&root, &format!("LinearAlgebra/{k}"))? {
                 s.implementations[i] = v;
@@ -548,34 +400,16 @@ impl Hf3Scene {
             s.matrix_format = v;
         }
         r.uint(&root, "LinearAlgebra/NumRefLevels", &mut s.num_ref_levels)?;
-        s.density = r
-            .real(&root, "ElasticityModel/density")?
-            .ok_or_else(|| req(&r, "ElasticityModel/density"))?;
-        s.lambda = r
-            .real(&root, "ElasticityModel/lambda")?
-            .ok_or_else(|| req(&r, "ElasticityModel/lambda"))?;
-        s.mu = r
-            .real(&root, "ElasticityModel/mu")?
-            .ok_or_else(|| req(&r, "ElasticityModel/mu"))?;
+        s.density = r.real(&root, "ElasticityModel/density")?.ok_or_else(|| req(&r, "ElasticityModel/density"))?;
+        s.lambda = r.real(&root, "ElasticityModel/lambda")?.ok_or_else(|| req(&r, "ElasticityModel/lambda"))?;
+        s.mu = r.real(&root, "ElasticityModel/mu")?.ok_or_else(|| req(&r, "ElasticityModel/mu"))?;
         if let Some(v) = r.real(&root, "ElasticityModel/gravity")? {
             s.gravity = v;
         }
-        r.flag(
-            &root,
-            "ElasticityModel/calcVolumeSwitch",
-            &mut s.calc_volume_switch,
-        )?;
+        r.flag(&root, "ElasticityModel/calcVolumeSwitch", &mut s.calc_volume_switch)?;
         r.uint(&root, "QuadratureOrder", &mut s.quadrature_order)?;
-        r.uint(
-            &root,
-            "FiniteElements/DisplacementDegree",
-            &mut s.displacement_degree,
-        )?;
-        r.flag(
-            &root,
-            "Instationary/SolveInstationary",
-            &mut s.solve_instationary,
-        )?;
+        r.uint(&root, "FiniteElements/DisplacementDegree", &mut s.displacement_degree)?;
+        r.flag(&root, "Instationary/SolveInstationary", &mut s.solve_instationary)?;
         for (k, dst) in [
             ("Instationary/DampingFactor", &mut s.damping_factor),
             ("Instationary/RayleighAlpha", &mut s.rayleigh_alpha),
@@ -588,9 +422,7 @@ impl Hf3Scene {
         if let Some(v) = r.string(&root, "Instationary/Method")? {
             s.method = v;
         }
-        s.delta_t = r
-            .real(&root, "Instationary/DeltaT")?
-            .ok_or_else(|| req(&r, "Instationary/DeltaT"))?;
+        s.delta_t = r.real(&root, "Instationary/DeltaT")?.ok_or_else(|| req(&r, "Instationary/DeltaT"))?;
         let mut its = u32::MAX;
         r.uint(&root, "Instationary/MaxTimeStepIts", &mut its)?;
         if its == u32::MAX {
@@ -599,18 +431,10 @@ impl Hf3Scene {
         s.max_time_step_its = its;
         r.uint(&root, "Instationary/VisPerXTs", &mut s.vis_per_x_ts)?;
         for i in 0..3 {
-            r.int(
-                &root,
-                &format!("Boundary/DirichletMaterial{}", i + 1),
-                &mut s.dirichlet_materials[i],
-            )?;
+            r.int(&root, &format!("Boundary/DirichletMaterial{}", i + 1), &mut s.dirichlet_materials[i])?;
         }
         for i in 0..4 {
-            r.int(
-                &root,
-                &format!("Boundary/NeumannMaterial{}", i + 1),
-                &mut s.neumann[i].material,
-            )?;
+            r.int(&root, &format!("Boundary/NeumannMaterial{}", i + 1), &mut s.neumann[i].material)?;
             if let Some(v) = r.real(&root, &format!("Boundary/NeumannMaterial{}Pressure", i + 1))? {
                 s.neumann[i].pressure = v;
             }
@@ -628,16 +452,8 @@ impl Hf3Scene {
         if let Some(v) = r.real(&root, "Boundary/ChordaePullStrength")? {
             s.chordae_pull_strength = v;
         }
-        r.int(
-            &root,
-            "Boundary/ContactMaterial1",
-            &mut s.contact_materials[0],
-        )?;
-        r.int(
-            &root,
-            "Boundary/ContactMaterial2",
-            &mut s.contact_materials[1],
-        )?;
+        r.int(&root, "Boundary/ContactMaterial1", &mut s.contact_materials[0])?;
+        r.int(&root, "Boundary/ContactMaterial2", &mut s.contact_materials[1])?;
         if let Some(v) = r.real(&root, "Boundary/ContactPenaltyFactor")? {
             s.contact_penalty_factor = v;
         }
@@ -647,11 +463,7 @@ impl Hf3Scene {
         if let Some(v) = r.string(&root, "LinearSolver/SolverName")? {
             s.solver_name = v;
         }
-        r.uint(
-            &root,
-            "LinearSolver/MaximumIterations",
-            &mut s.maximum_iterations,
-        )?;
+        r.uint(&root, "LinearSolver/MaximumIterations", &mut s.maximum_iterations)?;
         for (k, dst) in [
             ("LinearSolver/AbsoluteTolerance", &mut s.absolute_tolerance),
             ("LinearSolver/RelativeTolerance", &mut s.relative_tolerance),
@@ -664,22 +476,12 @@ impl Hf3Scene {
             }
         }
         r.uint(&root, "LinearSolver/BasisSize", &mut s.basis_size)?;
-        r.flag(
-            &root,
-            "LinearSolver/Preconditioning",
-            &mut s.preconditioning,
-        )?;
+        r.flag(&root, "LinearSolver/Preconditioning", &mut s.preconditioning)?;
         if let Some(v) = r.string(&root, "LinearSolver/PreconditionerName")? {
             s.preconditioner_name = v;
         }
-        let names = [
-            "PreprocessingType",
-            "PreconditionerNumber",
-            "MaxMultilevels",
-            "MemFactor",
-            "PivotThreshold",
-            "MinPivot",
-        ];
+        let names =
+            ["PreprocessingType", "PreconditionerNumber", "MaxMultilevels", "MemFactor", "PivotThreshold", "MinPivot"];
         for (i, n) in names.iter().enumerate() {
             if let Some(v) = r.real(&root, &format!("ILUPP/{n}"))? {
                 s.ilupp[i] = v;
@@ -691,57 +493,21 @@ impl Hf3Scene {
                 Ok(())
             } else {
                 let (line, column) = r.pos(&root, key);
-                Err(SceneError::Value {
-                    file: r.file.into(),
-                    key: key.into(),
-                    line,
-                    column,
-                    message: msg.into(),
-                })
+                Err(SceneError::Value { file: r.file.into(), key: key.into(), line, column, message: msg.into() })
             }
         };
-        check(
-            s.delta_t > 0.0 && s.delta_t.is_finite(),
-            "Instationary/DeltaT",
-            "must be a positive time step [s]",
-            &r,
-        )?;
-        check(
-            s.vis_per_x_ts >= 1,
-            "Instationary/VisPerXTs",
-            "must be at least 1",
-            &r,
-        )?;
-        check(
-            s.mu > 0.0,
-            "ElasticityModel/mu",
-            "must be positive [kPa]",
-            &r,
-        )?;
-        check(
-            s.lambda > -2.0 / 3.0 * s.mu,
-            "ElasticityModel/lambda",
-            "gives a negative bulk modulus",
-            &r,
-        )?;
-        check(
-            s.density >= 0.0,
-            "ElasticityModel/density",
-            "must not be negative",
-            &r,
-        )?;
+        check(s.delta_t > 0.0 && s.delta_t.is_finite(), "Instationary/DeltaT", "must be a positive time step [s]", &r)?;
+        check(s.vis_per_x_ts >= 1, "Instationary/VisPerXTs", "must be at least 1", &r)?;
+        check(s.mu > 0.0, "ElasticityModel/mu", "must be positive [kPa]", &r)?;
+        check(s.lambda > -2.0 / 3.0 * s.mu, "ElasticityModel/lambda", "gives a negative bulk modulus", &r)?;
+        check(s.density >= 0.0, "ElasticityModel/density", "must not be negative", &r)?;
         check(
             matches!(s.displacement_degree, 1 | 2),
             "FiniteElements/DisplacementDegree",
             "must be 1 (P1) or 2 (P2)",
             &r,
         )?;
-        check(
-            s.method == "Newmark",
-            "Instationary/Method",
-            "only Newmark is available",
-            &r,
-        )?;
+        check(s.method == "Newmark", "Instationary/Method", "only Newmark is available", &r)?;
 
         collect_unknown(&root, "", &r.used, &mut r.warnings);
         Ok((s, r.warnings))
@@ -749,10 +515,8 @@ impl Hf3Scene {
 
     /// Read a scene file.
     pub fn read(path: &Path) -> Result<(Hf3Scene, Vec<SceneWarning>), SceneError> {
-        let src = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
-            file: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let src = std::fs::read_to_string(path)
+            .map_err(|e| SceneError::Io { file: path.display().to_string(), message: e.to_string() })?;
         Self::parse(&src, &path.display().to_string())
     }
 }
@@ -763,11 +527,7 @@ impl Hf3Scene {
     pub fn key_paths(src: &str) -> Result<Vec<String>, (u32, u32, String)> {
         fn walk(n: &Node, prefix: &str, out: &mut Vec<String>) {
             for c in &n.children {
-                let p = if prefix.is_empty() {
-                    c.name.clone()
-                } else {
-                    format!("{prefix}/{}", c.name)
-                };
+                let p = if prefix.is_empty() { c.name.clone() } else { format!("{prefix}/{}", c.name) };
                 if c.children.is_empty() {
                     out.push(p);
                 } else {
@@ -788,19 +548,11 @@ impl Hf3Scene {
     pub fn set_key(&mut self, key: &str, value: &str) -> Result<(), String> {
         let v = value.trim();
         let real = || -> Result<f64, String> {
-            v.parse::<f64>()
-                .ok()
-                .filter(|x| !x.is_nan())
-                .ok_or_else(|| format!("`{v}` is not a number"))
+            v.parse::<f64>().ok().filter(|x| !x.is_nan()).ok_or_else(|| format!("`{v}` is not a number"))
         };
-        let int = || -> Result<i32, String> {
-            v.parse::<i32>()
-                .map_err(|_| format!("`{v}` is not an integer"))
-        };
-        let uint = || -> Result<u32, String> {
-            v.parse::<u32>()
-                .map_err(|_| format!("`{v}` is not a non-negative integer"))
-        };
+        let int = || -> Result<i32, String> { v.parse::<i32>().map_err(|_| format!("`{v}` is not an integer")) };
+        let uint =
+            || -> Result<u32, String> { v.parse::<u32>().map_err(|_| format!("`{v}` is not a non-negative integer")) };
         let flag = || -> Result<bool, String> {
             match v {
                 "1" | "true" | "yes" | "on" => Ok(true),
@@ -854,9 +606,7 @@ impl Hf3Scene {
 }
 
 fn xml_text(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
 struct KeyReader<'f> {
@@ -885,13 +635,7 @@ impl KeyReader<'_> {
         (n.line, n.column)
     }
     fn err(&self, n: &Node, key: &str, msg: String) -> SceneError {
-        SceneError::Value {
-            file: self.file.into(),
-            key: key.into(),
-            line: n.line,
-            column: n.column,
-            message: msg,
-        }
+        SceneError::Value { file: self.file.into(), key: key.into(), line: n.line, column: n.column, message: msg }
     }
     fn string(&mut self, root: &Node, key: &str) -> Result<Option<String>, SceneError> {
         Ok(self.find(root, key).map(|n| n.text.clone()))
@@ -900,59 +644,36 @@ impl KeyReader<'_> {
         let Some(n) = self.find(root, key) else {
             return Ok(None);
         };
-        let v: f64 = n
-            .text
-            .trim()
-            .parse()
-            .map_err(|_| self.err(n, key, format!("`{}` is not a number", n.text)))?;
+        let v: f64 = n.text.trim().parse().map_err(|_| self.err(n, key, format!("`{}` is not a number", n.text)))?;
         if v.is_nan() {
             return Err(self.err(n, key, "is NaN".into()));
         }
         Ok(Some(v))
     }
-    fn reals(
-        &mut self,
-        root: &Node,
-        key: &str,
-        count: usize,
-    ) -> Result<Option<Vec<f64>>, SceneError> {
+    fn reals(&mut self, root: &Node, key: &str, count: usize) -> Result<Option<Vec<f64>>, SceneError> {
         let Some(n) = self.find(root, key) else {
             return Ok(None);
         };
-        let v: Result<Vec<f64>, _> = n
-            .text
-            .split([',', ' ', ';'])
-            .filter(|t| !t.trim().is_empty())
-            .map(|t| t.trim().parse::<f64>())
-            .collect();
+        let v: Result<Vec<f64>, _> =
+            n.text.split([',', ' ', ';']).filter(|t| !t.trim().is_empty()).map(|t| t.trim().parse::<f64>()).collect();
         match v {
             Ok(v) if v.len() == count && v.iter().all(|x| x.is_finite()) => Ok(Some(v)),
-            _ => Err(self.err(
-                n,
-                key,
-                format!("`{}` is not {count} comma-separated numbers", n.text),
-            )),
+            _ => Err(self.err(n, key, format!("`{}` is not {count} comma-separated numbers", n.text))),
         }
     }
     fn int(&mut self, root: &Node, key: &str, dst: &mut i32) -> Result<(), SceneError> {
         if let Some(n) = self.find(root, key) {
-            *dst = n
-                .text
-                .trim()
-                .parse()
-                .map_err(|_| self.err(n, key, format!("`{}` is not an integer", n.text)))?;
+            *dst = n.text.trim().parse().map_err(|_| self.err(n, key, format!("`{}` is not an integer", n.text)))?;
         }
         Ok(())
     }
     fn uint(&mut self, root: &Node, key: &str, dst: &mut u32) -> Result<(), SceneError> {
         if let Some(n) = self.find(root, key) {
-            *dst = n.text.trim().parse().map_err(|_| {
-                self.err(
-                    n,
-                    key,
-                    format!("`{}` is not a non-negative integer", n.text),
-                )
-            })?;
+            *dst = n
+                .text
+                .trim()
+                .parse()
+                .map_err(|_| self.err(n, key, format!("`{}` is not a non-negative integer", n.text)))?;
         }
         Ok(())
     }
@@ -970,11 +691,7 @@ impl KeyReader<'_> {
 
 fn collect_unknown(n: &Node, prefix: &str, used: &[String], out: &mut Vec<SceneWarning>) {
     for c in &n.children {
-        let path = if prefix.is_empty() {
-            c.name.clone()
-        } else {
-            format!("{prefix}/{}", c.name)
-        };
+        let path = if prefix.is_empty() { c.name.clone() } else { format!("{prefix}/{}", c.name) };
         if c.children.is_empty() {
             if !used.iter().any(|u| *u == path) {
                 out.push(SceneWarning {
@@ -1000,64 +717,31 @@ mod tests {
     use super::*;
 
     fn reference_path() -> &'static str {
-        concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/data/mitral/P0067/msml-reference/hf3_scene.xml"
-        )
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/mitral/P0067/msml-reference/hf3_scene.xml")
     }
 
     #[test]
     fn reads_the_reference_scene_without_warnings() {
         let (s, w) = Hf3Scene::read(Path::new(reference_path())).unwrap();
         assert!(w.is_empty(), "{w:?}");
-        assert_eq!(
-            s.mesh_filename,
-            "aVtuToHf3inpIncMVmatIDsProducer_inpMeshFile.inp"
-        );
+        assert_eq!(s.mesh_filename, "aVtuToHf3inpIncMVmatIDsProducer_inpMeshFile.inp");
         assert!((s.lambda - 32112.4551971).abs() < 1e-9 && (s.mu - 789.650537634).abs() < 1e-9);
-        assert_eq!(
-            (s.delta_t, s.max_time_step_its, s.vis_per_x_ts),
-            (0.05, 400, 5)
-        );
-        assert_eq!(
-            s.neumann[0],
-            NeumannMaterial {
-                material: 20,
-                pressure: 3.0
-            }
-        );
+        assert_eq!((s.delta_t, s.max_time_step_its, s.vis_per_x_ts), (0.05, 400, 5));
+        assert_eq!(s.neumann[0], NeumannMaterial { material: 20, pressure: 3.0 });
         assert_eq!(s.neumann[3].material, 18);
+        assert_eq!(s.upper_mv_center_point, Some([82.0641822815, 83.8615455627, 119.616348267]));
         assert_eq!(
-            s.upper_mv_center_point,
-            Some([82.0641822815, 83.8615455627, 119.616348267])
-        );
-        assert_eq!(
-            (
-                s.contact_materials,
-                s.contact_penalty_factor,
-                s.contact_tolerance_threshold
-            ),
+            (s.contact_materials, s.contact_penalty_factor, s.contact_tolerance_threshold),
             ([17, 18], 1700.0, 0.7)
         );
         assert!(s.chance_of_contact && !s.disp_dir_bcs_release);
-        assert_eq!(
-            (
-                s.pressure_start_time,
-                s.pressure_end_time,
-                s.chordae_pull_strength
-            ),
-            (2.0, 20.0, 120.0)
-        );
+        assert_eq!((s.pressure_start_time, s.pressure_end_time, s.chordae_pull_strength), (2.0, 20.0, 120.0));
     }
 
     /// Every leaf key path of a document, in order.
     fn keys(n: &Node, prefix: &str, out: &mut Vec<String>) {
         for c in &n.children {
-            let p = if prefix.is_empty() {
-                c.name.clone()
-            } else {
-                format!("{prefix}/{}", c.name)
-            };
+            let p = if prefix.is_empty() { c.name.clone() } else { format!("{prefix}/{}", c.name) };
             if c.children.is_empty() {
                 out.push(p);
             } else {
@@ -1083,26 +767,17 @@ mod tests {
     #[test]
     fn unknown_keys_warn_and_bad_values_fail_with_position() {
         let src = std::fs::read_to_string(reference_path()).unwrap();
-        let extra = src.replace(
-            "<QuadratureOrder>",
-            "<Mystery>1</Mystery>\n    <QuadratureOrder>",
-        );
+        let extra = src.replace("<QuadratureOrder>", "<Mystery>1</Mystery>\n    <QuadratureOrder>");
         let (_, w) = Hf3Scene::parse(&extra, "x").unwrap();
         assert_eq!(w.len(), 1);
         assert!(w[0].message.contains("Mystery"));
         let bad = src.replace("<DeltaT>0.05</DeltaT>", "<DeltaT>fast</DeltaT>");
         let e = Hf3Scene::parse(&bad, "x.xml").unwrap_err().to_string();
-        assert!(
-            e.contains("E512") && e.contains("Instationary/DeltaT") && e.contains("`fast`"),
-            "{e}"
-        );
+        assert!(e.contains("E512") && e.contains("Instationary/DeltaT") && e.contains("`fast`"), "{e}");
         let line = src.lines().position(|l| l.contains("<DeltaT>")).unwrap() as u32 + 1;
         assert!(e.contains(&format!("x.xml:{line}:")), "{e}");
         let missing = src.replace("<lambda>32112.4551971</lambda>", "");
-        assert!(Hf3Scene::parse(&missing, "x")
-            .unwrap_err()
-            .to_string()
-            .contains("E513"));
+        assert!(Hf3Scene::parse(&missing, "x").unwrap_err().to_string().contains("E513"));
     }
 
     #[test]

@@ -31,9 +31,8 @@ use std::time::Instant;
 use msml_core::stream::SeriesWriter;
 use msml_core::OperatorError;
 use msml_fem::{
-    Analysis, ContactConfig, FemMesh, LinearSolver, Material, NodeConstraint, PointForce,
-    PointTarget, Preconditioner, PressureLoad, Problem, RampSchedule, RayleighDamping, RunError,
-    RunOptions, TimeProfile,
+    Analysis, ContactConfig, FemMesh, LinearSolver, Material, NodeConstraint, PointForce, PointTarget, Preconditioner,
+    PressureLoad, Problem, RampSchedule, RayleighDamping, RunError, RunOptions, TimeProfile,
 };
 use msml_geom::io::{read_grid, write_grid, WriteOptions};
 use msml_geom::series::{SeriesIndex, SeriesMaterial, SeriesStep};
@@ -73,10 +72,7 @@ impl SolveError {
     pub fn is_invalid_input(&self) -> bool {
         matches!(
             self,
-            SolveError::Scene(_)
-                | SolveError::BcData(_)
-                | SolveError::Mesh(_)
-                | SolveError::Unsupported { .. }
+            SolveError::Scene(_) | SolveError::BcData(_) | SolveError::Mesh(_) | SolveError::Unsupported { .. }
         )
     }
 
@@ -149,37 +145,21 @@ fn inside(base: &Path, rel: &str, key: &str) -> Result<PathBuf, SolveError> {
 
 /// The file-name stem of the result files: the last part of `OutputPathAndPrefix` (`hf3_elastsim_`).
 fn result_base_name(scene: &Hf3Scene) -> String {
-    Path::new(&scene.output_path_and_prefix)
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default()
+    Path::new(&scene.output_path_and_prefix).file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
 }
 
 /// The `.pvd` index the solver will write for `scene` (`<prefix>_solution.pvd`), inside `scene_dir`.
 pub fn series_index_path(scene: &Hf3Scene, scene_dir: &Path) -> Result<PathBuf, SolveError> {
-    let prefix = inside(
-        scene_dir,
-        &scene.output_path_and_prefix,
-        "OutputPathAndPrefix",
-    )?;
+    let prefix = inside(scene_dir, &scene.output_path_and_prefix, "OutputPathAndPrefix")?;
     let dir = prefix.parent().unwrap_or(scene_dir).to_path_buf();
     Ok(dir.join(format!("{}_solution.pvd", result_base_name(scene))))
 }
 
 /// Solve the scene file at `path` (mesh and BC data resolved against its folder).
-pub fn solve_scene_file(
-    path: &Path,
-    hooks: &mut SolveHooks<'_>,
-) -> Result<SolveOutcome, SolveError> {
+pub fn solve_scene_file(path: &Path, hooks: &mut SolveHooks<'_>) -> Result<SolveOutcome, SolveError> {
     let (scene, warnings) = Hf3Scene::read(path)?;
     for w in warnings {
-        (hooks.log)(&format!(
-            "{}:{}:{}: warning: {}",
-            path.display(),
-            w.line,
-            w.column,
-            w.message
-        ));
+        (hooks.log)(&format!("{}:{}:{}: warning: {}", path.display(), w.line, w.column, w.message));
     }
     let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     let bc_path = inside(&dir, &scene.bc_data_filename, "Mesh/BCdataFilename")?;
@@ -190,10 +170,7 @@ pub fn solve_scene_file(
 /// Build the mesh: tets (material 10 or any) and boundary facets with their materials from an `.inp` / `.vtu` grid.
 pub(crate) fn fem_mesh(grid: &UnstructuredGrid, file: &str) -> Result<FemMesh, SolveError> {
     let nodes: Vec<[f64; 3]> = grid.points.iter().map(|p| [p.x, p.y, p.z]).collect();
-    let mats = grid
-        .cell_data
-        .get(msml_geom::io::inp::MATERIAL_ARRAY)
-        .or_else(|| grid.cell_data.get("Material Id"));
+    let mats = grid.cell_data.get(msml_geom::io::inp::MATERIAL_ARRAY).or_else(|| grid.cell_data.get("Material Id"));
     let mut tets = Vec::new();
     let mut facets = Vec::new();
     for c in 0..grid.num_cells() {
@@ -205,7 +182,11 @@ pub(crate) fn fem_mesh(grid: &UnstructuredGrid, file: &str) -> Result<FemMesh, S
                 facets.push(([n[0] as usize, n[1] as usize, n[2] as usize], m));
             }
             CellKind::Vertex | CellKind::Line | CellKind::PolyLine => {}
-            other => return Err(SolveError::Mesh(format!("{file}: cell {c}: {other:?} cells are not supported (tets and boundary triangles only)"))),
+            other => {
+                return Err(SolveError::Mesh(format!(
+                    "{file}: cell {c}: {other:?} cells are not supported (tets and boundary triangles only)"
+                )))
+            }
         }
     }
     if facets.is_empty() {
@@ -259,10 +240,7 @@ fn leaflet_ids(mesh: &FemMesh, a: i32, b: i32) -> Vec<i32> {
 /// Ring suture points → prescribed displacements on mesh vertices: each point goes to its nearest vertex; several
 /// points on one vertex are averaged (and reported when they differ). Returns (node, displacement) sorted by node,
 /// and human-readable notes.
-pub fn suture_nodes(
-    mesh: &FemMesh,
-    displaced: &[([f64; 3], [f64; 3])],
-) -> (Vec<(usize, [f64; 3])>, Vec<String>) {
+pub fn suture_nodes(mesh: &FemMesh, displaced: &[([f64; 3], [f64; 3])]) -> (Vec<(usize, [f64; 3])>, Vec<String>) {
     let pts: Vec<[f64; 3]> = displaced.iter().map(|d| d.0).collect();
     let mapped = msml_fem::map_points_to_nodes(mesh, &pts);
     let mut by_node: std::collections::BTreeMap<usize, Vec<[f64; 3]>> = Default::default();
@@ -286,10 +264,7 @@ pub fn suture_nodes(
         let mean = [0, 1, 2].map(|k| ds.iter().map(|d| d[k]).sum::<f64>() / n);
         let spread = ds
             .iter()
-            .map(|d| {
-                ((d[0] - mean[0]).powi(2) + (d[1] - mean[1]).powi(2) + (d[2] - mean[2]).powi(2))
-                    .sqrt()
-            })
+            .map(|d| ((d[0] - mean[0]).powi(2) + (d[1] - mean[1]).powi(2) + (d[2] - mean[2]).powi(2)).sqrt())
             .fold(0.0, f64::max);
         if spread > 1e-9 {
             notes.push(format!("warning: {} suture points fall on node {node} with different displacements (spread {spread:.3} mm); using their mean", ds.len()));
@@ -302,11 +277,7 @@ pub fn suture_nodes(
 /// Chordae (pointwise Neumann) forces: `scale × vector` \[mN\] applied at the closest point of the closest
 /// boundary facet (barycentric weights on its corners; the nearest vertex when the mesh has no facets), constant
 /// in time. The `calculix` exporter distributes the same weights as `*CLOAD`s.
-pub fn chordae_forces(
-    mesh: &FemMesh,
-    forces: &[([f64; 3], [f64; 3])],
-    scale: f64,
-) -> Vec<PointForce> {
+pub fn chordae_forces(mesh: &FemMesh, forces: &[([f64; 3], [f64; 3])], scale: f64) -> Vec<PointForce> {
     if forces.is_empty() {
         return Vec::new();
     }
@@ -317,9 +288,9 @@ pub fn chordae_forces(
         .into_iter()
         .zip(forces)
         .map(|(t, f)| {
-            let target = t.map(|(target, _distance)| target).unwrap_or_else(|| {
-                PointTarget::Node(msml_fem::map_points_to_nodes(mesh, &[f.0])[0].node)
-            });
+            let target = t
+                .map(|(target, _distance)| target)
+                .unwrap_or_else(|| PointTarget::Node(msml_fem::map_points_to_nodes(mesh, &[f.0])[0].node));
             PointForce {
                 target,
                 force: [f.1[0] * scale, f.1[1] * scale, f.1[2] * scale],
@@ -353,11 +324,7 @@ pub fn solve(
     let grid = read_grid(&mesh_path).map_err(|e| {
         let m = e.to_string();
         let file = mesh_path.display().to_string();
-        SolveError::Mesh(if m.contains(&file) {
-            m
-        } else {
-            format!("{file}: {m}")
-        })
+        SolveError::Mesh(if m.contains(&file) { m } else { format!("{file}: {m}") })
     })?;
     let mut mesh = fem_mesh(&grid, &mesh_path.display().to_string())?;
     if mesh.reoriented_tets() > 0 {
@@ -367,20 +334,12 @@ pub fn solve(
             mesh.reoriented_tets()
         ));
     }
-    let leaflet = leaflet_ids(
-        &mesh,
-        scene.contact_materials[0],
-        scene.contact_materials[1],
-    );
+    let leaflet = leaflet_ids(&mesh, scene.contact_materials[0], scene.contact_materials[1]);
     if scene.displacement_degree == 2 {
         mesh = mesh.elevate_p2();
     }
     let n_vertices = mesh.n_vertices();
-    let material = Material {
-        lambda: scene.lambda,
-        mu: scene.mu,
-        density: scene.density,
-    };
+    let material = Material { lambda: scene.lambda, mu: scene.mu, density: scene.density };
 
     // Dirichlet data on nodes.
     let mut constraints = Vec::new();
@@ -397,19 +356,14 @@ pub fn solve(
     }
 
     // Facet pressures.
-    let present: std::collections::BTreeSet<i32> =
-        mesh.facets().iter().map(|f| f.material).collect();
+    let present: std::collections::BTreeSet<i32> = mesh.facets().iter().map(|f| f.material).collect();
     let mut pressures = Vec::new();
     for (k, nm) in scene.neumann.iter().enumerate() {
         if nm.pressure == 0.0 {
             continue;
         }
         if !present.contains(&nm.material) {
-            (hooks.log)(&format!(
-                "NeumannMaterial{} = {}: no facets with this material, ignored",
-                k + 1,
-                nm.material
-            ));
+            (hooks.log)(&format!("NeumannMaterial{} = {}: no facets with this material, ignored", k + 1, nm.material));
             continue;
         }
         let centre = if k == 0 { 0.25 } else { 0.75 };
@@ -419,10 +373,7 @@ pub fn solve(
             scene.pressure_start_time,
             scene.pressure_end_time,
         );
-        pressures.push(PressureLoad {
-            materials: vec![nm.material],
-            profile,
-        });
+        pressures.push(PressureLoad { materials: vec![nm.material], profile });
     }
 
     // Chordae forces at the closest boundary point.
@@ -437,10 +388,7 @@ pub fn solve(
     });
     let mut problem = Problem::new(mesh, material);
     problem.constraints = constraints;
-    problem.ramp = RampSchedule {
-        duration: 1.0,
-        release_after: scene.disp_dir_bcs_release,
-    };
+    problem.ramp = RampSchedule { duration: 1.0, release_after: scene.disp_dir_bcs_release };
     problem.pressures = pressures;
     problem.point_forces = point_forces;
     // `gravity` is the signed z component of the gravitational acceleration (the original wrote −9.81).
@@ -454,15 +402,10 @@ pub fn solve(
         // K_eff ≈ 21 K is dominated by the nearly incompressible stiffness (ν = 0.488) and SGS-PCG needs hundreds
         // of iterations per step. `PCG` runs the preconditioned CG literally, warm-started from the last step.
         "CG" => {
-            if scene.preconditioning
-                && Preconditioner::from_hiflow_name(&scene.preconditioner_name).is_none()
-            {
+            if scene.preconditioning && Preconditioner::from_hiflow_name(&scene.preconditioner_name).is_none() {
                 return Err(SolveError::Unsupported {
                     key: "LinearSolver/PreconditionerName".into(),
-                    message: format!(
-                        "`{}`: use NOPRECOND, JACOBI or SGAUSS_SEIDEL",
-                        scene.preconditioner_name
-                    ),
+                    message: format!("`{}`: use NOPRECOND, JACOBI or SGAUSS_SEIDEL", scene.preconditioner_name),
                 });
             }
             (hooks.log)(&format!(
@@ -475,14 +418,9 @@ pub fn solve(
             let pre = if !scene.preconditioning {
                 Preconditioner::None
             } else {
-                Preconditioner::from_hiflow_name(&scene.preconditioner_name).ok_or_else(|| {
-                    SolveError::Unsupported {
-                        key: "LinearSolver/PreconditionerName".into(),
-                        message: format!(
-                            "`{}`: use NOPRECOND, JACOBI or SGAUSS_SEIDEL",
-                            scene.preconditioner_name
-                        ),
-                    }
+                Preconditioner::from_hiflow_name(&scene.preconditioner_name).ok_or_else(|| SolveError::Unsupported {
+                    key: "LinearSolver/PreconditionerName".into(),
+                    message: format!("`{}`: use NOPRECOND, JACOBI or SGAUSS_SEIDEL", scene.preconditioner_name),
                 })?
             };
             LinearSolver::Cg {
@@ -511,50 +449,31 @@ pub fn solve(
             lumped_mass: false,
         }
     } else {
-        Analysis::Static {
-            time: scene.delta_t * scene.max_time_step_its as f64,
-        }
+        Analysis::Static { time: scene.delta_t * scene.max_time_step_its as f64 }
     };
-    let options = RunOptions {
-        linear_solver,
-        output_every: scene.vis_per_x_ts.max(1) as usize,
-        ..Default::default()
-    };
+    let options = RunOptions { linear_solver, output_every: scene.vis_per_x_ts.max(1) as usize, ..Default::default() };
 
     // Output series.
     let index = series_index_path(scene, scene_dir)?;
     let base = result_base_name(scene);
     let mut writer = SeriesWriter::create(&index).map_err(|e| SolveError::Output(e.to_string()))?;
     let mut meta = SeriesIndex {
-        material: Some(SeriesMaterial {
-            lambda_kpa: scene.lambda,
-            mu_kpa: scene.mu,
-        }),
+        material: Some(SeriesMaterial { lambda_kpa: scene.lambda, mu_kpa: scene.mu }),
         ..Default::default()
     };
 
     // The result grid template: nodes and volume cells of the FE mesh.
     let fem = &problem.mesh;
     let mut template = UnstructuredGrid {
-        points: fem
-            .nodes()
-            .iter()
-            .map(|p| P3::new(p[0], p[1], p[2]))
-            .collect(),
+        points: fem.nodes().iter().map(|p| P3::new(p[0], p[1], p[2])).collect(),
         ..Default::default()
     };
-    let kind = if scene.displacement_degree == 2 {
-        CellKind::QuadraticTetra
-    } else {
-        CellKind::Tetra
-    };
+    let kind = if scene.displacement_degree == 2 { CellKind::QuadraticTetra } else { CellKind::Tetra };
     for t in 0..fem.n_tets() {
         let nodes: Vec<u32> = fem.tet(t).iter().map(|&n| n as u32).collect();
         template.push_cell(kind, &nodes);
     }
-    template
-        .cell_data
-        .set(DataArray::int32("Material Id", vec![10; fem.n_tets()]));
+    template.cell_data.set(DataArray::int32("Material Id", vec![10; fem.n_tets()]));
     let mut lid = leaflet;
     lid.resize(fem.n_nodes(), 0);
     if fem.n_nodes() > n_vertices {
@@ -578,24 +497,14 @@ pub fn solve(
             let u = state.displacement;
             let mut g = template.clone();
             for k in 0..3 {
-                g.point_data.set(DataArray::float64(
-                    format!("u{k}"),
-                    u.iter().map(|d| d[k]).collect(),
-                ));
+                g.point_data.set(DataArray::float64(format!("u{k}"), u.iter().map(|d| d[k]).collect()));
             }
-            let vecs: Vec<msml_geom::V3> = u
-                .iter()
-                .map(|d| msml_geom::V3::new(d[0], d[1], d[2]))
-                .collect();
+            let vecs: Vec<msml_geom::V3> = u.iter().map(|d| msml_geom::V3::new(d[0], d[1], d[2])).collect();
             g.point_data.set(DataArray::vectors("displacement", &vecs));
-            let name = format!(
-                "{base}_solution_np1_RefLvl{ref_lvl}_Tstep.{:04}.vtu",
-                state.step
-            );
+            let name = format!("{base}_solution_np1_RefLvl{ref_lvl}_Tstep.{:04}.vtu", state.step);
             writer
                 .add_step(state.time, &name, |tmp| {
-                    write_grid(tmp, &g, &WriteOptions::default())
-                        .map_err(|e| OperatorError::file(tmp, e))
+                    write_grid(tmp, &g, &WriteOptions::default()).map_err(|e| OperatorError::file(tmp, e))
                 })
                 .map_err(|e| SolveError::Output(e.to_string()))?;
             let max_u = vecs.iter().map(|v| v.norm()).fold(0.0, f64::max);
@@ -612,8 +521,7 @@ pub fn solve(
                 p95_von_mises_kpa: None,
                 leaflets: Vec::new(),
             });
-            meta.write_sidecar(&index)
-                .map_err(|e| SolveError::Output(e.to_string()))?;
+            meta.write_sidecar(&index).map_err(|e| SolveError::Output(e.to_string()))?;
             Ok(())
         },
         |done, total| (hooks.progress)(done, total),
@@ -624,11 +532,8 @@ pub fn solve(
         Err(RunError::Output { source, .. }) => return Err(source),
     };
     meta.complete = true;
-    meta.write_sidecar(&index)
-        .map_err(|e| SolveError::Output(e.to_string()))?;
-    let files = writer
-        .finish()
-        .map_err(|e| SolveError::Output(e.to_string()))?;
+    meta.write_sidecar(&index).map_err(|e| SolveError::Output(e.to_string()))?;
+    let files = writer.finish().map_err(|e| SolveError::Output(e.to_string()))?;
     Ok(SolveOutcome {
         index,
         files,

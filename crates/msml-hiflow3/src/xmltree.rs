@@ -47,21 +47,11 @@ pub fn parse(src: &[u8]) -> Result<Node, (u32, u32, String)> {
         match reader.read_event() {
             Ok(Event::Start(e)) => {
                 let (line, column) = line_col(src, before + leading_ws(&src[before..]));
-                stack.push(Node {
-                    name: e.name().0.to_string(),
-                    line,
-                    column,
-                    ..Default::default()
-                });
+                stack.push(Node { name: e.name().0.to_string(), line, column, ..Default::default() });
             }
             Ok(Event::Empty(e)) => {
                 let (line, column) = line_col(src, before + leading_ws(&src[before..]));
-                let n = Node {
-                    name: e.name().0.to_string(),
-                    line,
-                    column,
-                    ..Default::default()
-                };
+                let n = Node { name: e.name().0.to_string(), line, column, ..Default::default() };
                 match stack.last_mut() {
                     Some(p) => p.children.push(n),
                     None => root = Some(n),
@@ -86,9 +76,7 @@ pub fn parse(src: &[u8]) -> Result<Node, (u32, u32, String)> {
                         "gt" => Some('>'),
                         "quot" => Some('"'),
                         "apos" => Some('\''),
-                        n if n.starts_with("#x") => u32::from_str_radix(&n[2..], 16)
-                            .ok()
-                            .and_then(char::from_u32),
+                        n if n.starts_with("#x") => u32::from_str_radix(&n[2..], 16).ok().and_then(char::from_u32),
                         n if n.starts_with('#') => n[1..].parse().ok().and_then(char::from_u32),
                         _ => None,
                     };
@@ -121,11 +109,7 @@ pub fn parse(src: &[u8]) -> Result<Node, (u32, u32, String)> {
         }
     }
     if let Some(open) = stack.last() {
-        return Err((
-            open.line,
-            open.column,
-            format!("element <{}> is not closed", open.name),
-        ));
+        return Err((open.line, open.column, format!("element <{}> is not closed", open.name)));
     }
     root.ok_or((1, 1, "empty document".to_string()))
 }

@@ -10,29 +10,21 @@ use msml_core::exporter::{find_exporter, ExportContext};
 use msml_core::operator::{SilentReporter, TaskContext};
 use msml_core::plan::Span;
 use msml_core::scene::{
-    ConstraintGroup, Environment, MaterialRegion, MeshDecl, Scene, SceneElement, SceneObject,
-    SolverSettings, Step,
+    ConstraintGroup, Environment, MaterialRegion, MeshDecl, Scene, SceneElement, SceneObject, SolverSettings, Step,
 };
 use msml_core::{OperatorError, Value};
 use msml_fem::{FemMesh, Material, NodeConstraint, Problem, RunOptions};
 use msml_hiflow3::calculix::read_dat_displacements;
 
 fn span() -> Span {
-    Span {
-        file: PathBuf::from("block.msml.xml"),
-        line: 3,
-        column: 5,
-    }
+    Span { file: PathBuf::from("block.msml.xml"), line: 3, column: 5 }
 }
 
 fn element(tag: &str, params: Vec<(&str, Value)>) -> SceneElement<Value> {
     SceneElement {
         tag: tag.into(),
         id: tag.into(),
-        params: params
-            .into_iter()
-            .map(|(k, v)| (k.to_string(), v))
-            .collect(),
+        params: params.into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
         span: span(),
     }
 }
@@ -42,11 +34,7 @@ fn element(tag: &str, params: Vec<(&str, Value)>) -> SceneElement<Value> {
 fn block_scene(dir: &Path) -> (Scene<Value>, Vec<[f64; 3]>, Vec<[usize; 4]>) {
     let g = msml_fem::generate::box_mesh([8, 2, 2], [8.0, 2.0, 2.0]);
     let mut grid = msml_geom::UnstructuredGrid {
-        points: g
-            .nodes
-            .iter()
-            .map(|p| msml_geom::P3::new(p[0], p[1], p[2]))
-            .collect(),
+        points: g.nodes.iter().map(|p| msml_geom::P3::new(p[0], p[1], p[2])).collect(),
         ..Default::default()
     };
     for t in &g.tets {
@@ -54,28 +42,15 @@ fn block_scene(dir: &Path) -> (Scene<Value>, Vec<[f64; 3]>, Vec<[usize; 4]>) {
     }
     let mesh = dir.join("block.vtu");
     msml_geom::io::write_grid(&mesh, &grid, &Default::default()).unwrap();
-    let clamp: Vec<i64> = (0..g.nodes.len())
-        .filter(|&i| g.nodes[i][0] == 0.0)
-        .map(|i| i as i64)
-        .collect();
-    let end: Vec<f64> = g
-        .nodes
-        .iter()
-        .filter(|p| p[0] == 8.0)
-        .flat_map(|p| [p[0] + 0.01, p[1] - 0.02, p[2]])
-        .collect();
+    let clamp: Vec<i64> = (0..g.nodes.len()).filter(|&i| g.nodes[i][0] == 0.0).map(|i| i as i64).collect();
+    let end: Vec<f64> = g.nodes.iter().filter(|p| p[0] == 8.0).flat_map(|p| [p[0] + 0.01, p[1] - 0.02, p[2]]).collect();
     let n_end = end.len() / 3;
-    let disp: Vec<f64> = (0..n_end)
-        .flat_map(|i| [0.05, 0.01 * i as f64, -0.2])
-        .collect();
+    let disp: Vec<f64> = (0..n_end).flat_map(|i| [0.05, 0.01 * i as f64, -0.2]).collect();
     let constraints = vec![
         element("fixedConstraint", vec![("indices", Value::ListI(clamp))]),
         element(
             "displacedPointsConstraint",
-            vec![
-                ("points", Value::ListF(end)),
-                ("displacements", Value::ListF(disp)),
-            ],
+            vec![("points", Value::ListF(end)), ("displacements", Value::ListF(disp))],
         ),
         element(
             "pointwiseForceConstraint",
@@ -84,27 +59,13 @@ fn block_scene(dir: &Path) -> (Scene<Value>, Vec<[f64; 3]>, Vec<[usize; 4]>) {
                 ("forces", Value::ListF(vec![0.0, 0.1, 0.5])),
             ],
         ),
-        element(
-            "surfacePressure",
-            vec![
-                ("indices", Value::ListI(vec![0])),
-                ("pressure", Value::Float(0.0)),
-            ],
-        ),
-        element(
-            "mvGeometryConstraint",
-            vec![("mvGeometry", Value::ListF(vec![4.0, 1.0, 5.0, 1.0]))],
-        ),
+        element("surfacePressure", vec![("indices", Value::ListI(vec![0])), ("pressure", Value::Float(0.0))]),
+        element("mvGeometryConstraint", vec![("mvGeometry", Value::ListF(vec![4.0, 1.0, 5.0, 1.0]))]),
     ];
     let scene = Scene {
         objects: vec![SceneObject {
             id: "bar".into(),
-            mesh: Some(MeshDecl {
-                kind: "linearTet".into(),
-                id: "m".into(),
-                mesh: Value::File(mesh),
-                span: span(),
-            }),
+            mesh: Some(MeshDecl { kind: "linearTet".into(), id: "m".into(), mesh: Value::File(mesh), span: span() }),
             sets: Vec::new(),
             regions: vec![MaterialRegion {
                 id: "tissue".into(),
@@ -112,10 +73,7 @@ fn block_scene(dir: &Path) -> (Scene<Value>, Vec<[f64; 3]>, Vec<[usize; 4]>) {
                 elements: vec![
                     element(
                         "linearElasticMaterial",
-                        vec![
-                            ("youngModulus", Value::Float(2350.0)),
-                            ("poissonRatio", Value::Float(0.45)),
-                        ],
+                        vec![("youngModulus", Value::Float(2350.0)), ("poissonRatio", Value::Float(0.45))],
                     ),
                     element("mass", vec![("massDensity", Value::Float(1.0))]),
                 ],
@@ -161,20 +119,11 @@ fn environment() -> Environment {
     }
 }
 
-fn export(
-    scene: &Scene<Value>,
-    env: &Environment,
-    dir: &Path,
-) -> Result<BTreeMap<String, Value>, OperatorError> {
+fn export(scene: &Scene<Value>, env: &Environment, dir: &Path) -> Result<BTreeMap<String, Value>, OperatorError> {
     let reg = find_exporter("calculix").expect("calculix exporter registered");
     let (inputs, params, targets) = (BTreeMap::new(), BTreeMap::new(), BTreeMap::new());
     let task = TaskContext::new("exporter", &inputs, &params, &targets, dir, &SilentReporter);
-    let mut ctx = ExportContext {
-        scene,
-        environment: env,
-        namebase: "block",
-        task,
-    };
+    let mut ctx = ExportContext { scene, environment: env, namebase: "block", task };
     (reg.make)().export(&mut ctx)?;
     let (outputs, staged) = ctx.task.finish();
     for (tmp, fin) in staged {
@@ -189,17 +138,11 @@ fn exported_deck_run_by_ccx_matches_our_static_solve() {
     let (scene, nodes, tets) = block_scene(dir.path());
     let env = environment();
     let outputs = export(&scene, &env, dir.path()).unwrap();
-    assert_eq!(
-        outputs.get("displacement"),
-        Some(&Value::Series(Vec::new()))
-    );
+    assert_eq!(outputs.get("displacement"), Some(&Value::Series(Vec::new())));
     let deck = dir.path().join("block_bar_ccx.inp");
     let text = std::fs::read_to_string(&deck).unwrap();
     assert!(
-        text.contains("TYPE=C3D4")
-            && text.contains("*STATIC")
-            && text.contains("*CLOAD")
-            && !text.contains("*DLOAD")
+        text.contains("TYPE=C3D4") && text.contains("*STATIC") && text.contains("*CLOAD") && !text.contains("*DLOAD")
     );
 
     let out = Command::new("ccx")
@@ -208,53 +151,30 @@ fn exported_deck_run_by_ccx_matches_our_static_solve() {
         .current_dir(dir.path())
         .env("OMP_NUM_THREADS", "2")
         .output()
-        .expect(
-            "CalculiX `ccx` must be on PATH (Debian package calculix-ccx; .ci/run installs it)",
-        );
-    assert!(
-        out.status.success(),
-        "ccx failed: {}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    let theirs = read_dat_displacements(
-        &std::fs::read_to_string(dir.path().join("block_bar_ccx.dat")).unwrap(),
-    )
-    .unwrap();
+        .expect("CalculiX `ccx` must be on PATH (Debian package calculix-ccx; .ci/run installs it)");
+    assert!(out.status.success(), "ccx failed: {}", String::from_utf8_lossy(&out.stdout));
+    let theirs =
+        read_dat_displacements(&std::fs::read_to_string(dir.path().join("block_bar_ccx.dat")).unwrap()).unwrap();
 
     // Our side, built independently from the same scene data with the driver's mappings.
     let faces = msml_fem::boundary_faces(&nodes, &tets);
     let facets: Vec<([usize; 3], i32)> = faces.into_iter().map(|f| (f, 1)).collect();
     let mesh = FemMesh::new_p1(&nodes, &tets, &facets).unwrap();
-    let mut problem = Problem::new(
-        mesh.clone(),
-        Material::from_young_poisson(2350.0, 0.45, 1.0),
-    );
+    let mut problem = Problem::new(mesh.clone(), Material::from_young_poisson(2350.0, 0.45, 1.0));
     let c = &scene.objects[0].constraints[0].elements;
-    let Value::ListI(clamp) = &c[0].params["indices"] else {
-        panic!()
-    };
+    let Value::ListI(clamp) = &c[0].params["indices"] else { panic!() };
     for &i in clamp {
         problem.constraints.push(NodeConstraint::fixed(i as usize));
     }
-    let (Value::ListF(p), Value::ListF(d)) =
-        (&c[1].params["points"], &c[1].params["displacements"])
-    else {
-        panic!()
-    };
-    let displaced: Vec<([f64; 3], [f64; 3])> = p
-        .chunks(3)
-        .zip(d.chunks(3))
-        .map(|(a, b)| ([a[0], a[1], a[2]], [b[0], b[1], b[2]]))
-        .collect();
+    let (Value::ListF(p), Value::ListF(d)) = (&c[1].params["points"], &c[1].params["displacements"]) else { panic!() };
+    let displaced: Vec<([f64; 3], [f64; 3])> =
+        p.chunks(3).zip(d.chunks(3)).map(|(a, b)| ([a[0], a[1], a[2]], [b[0], b[1], b[2]])).collect();
     let (sutures, _) = msml_hiflow3::solve::suture_nodes(&mesh, &displaced);
     assert_eq!(sutures.len(), 9, "each end point on its own node");
     for (n, d) in sutures {
         problem.constraints.push(NodeConstraint::ramped(n, d));
     }
-    let forces = vec![
-        ([3.3, 0.7, 2.1], [0.0, 0.1, 0.5]),
-        ([5.6, 1.4, 2.05], [0.0, 0.1, 0.5]),
-    ];
+    let forces = vec![([3.3, 0.7, 2.1], [0.0, 0.1, 0.5]), ([5.6, 1.4, 2.05], [0.0, 0.1, 0.5])];
     problem.point_forces = msml_hiflow3::solve::chordae_forces(&mesh, &forces, 40.0);
     let ours = msml_fem::solve_static(&problem, 1.0, &RunOptions::default()).unwrap();
 
@@ -271,11 +191,8 @@ fn exported_deck_run_by_ccx_matches_our_static_solve() {
     // The loads matter: without the chordae forces the answer differs by much more than the tolerance.
     problem.point_forces.clear();
     let unloaded = msml_fem::solve_static(&problem, 1.0, &RunOptions::default()).unwrap();
-    let diff = unloaded
-        .iter()
-        .zip(&ours)
-        .flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs()))
-        .fold(0.0, f64::max);
+    let diff =
+        unloaded.iter().zip(&ours).flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs())).fold(0.0, f64::max);
     assert!(diff / scale > 1e-3, "{diff}");
 }
 
@@ -283,9 +200,7 @@ fn exported_deck_run_by_ccx_matches_our_static_solve() {
 fn calculix_errors_are_coded_and_features_declared() {
     let dir = tempfile::tempdir().unwrap();
     let (mut scene, _, _) = block_scene(dir.path());
-    scene.objects[0].constraints[0].elements[3]
-        .params
-        .insert("pressure".into(), Value::Float(1.0));
+    scene.objects[0].constraints[0].elements[3].params.insert("pressure".into(), Value::Float(1.0));
     match export(&scene, &environment(), dir.path()).unwrap_err() {
         OperatorError::Domain { code, message } => {
             assert_eq!(code, "E562");
@@ -294,9 +209,7 @@ fn calculix_errors_are_coded_and_features_declared() {
         e => panic!("{e:?}"),
     }
     let (mut scene, _, _) = block_scene(dir.path());
-    scene.objects[0].constraints[0].elements[0]
-        .params
-        .insert("indices".into(), Value::ListI(vec![100_000]));
+    scene.objects[0].constraints[0].elements[0].params.insert("indices".into(), Value::ListI(vec![100_000]));
     assert!(matches!(
         export(&scene, &environment(), dir.path()).unwrap_err(),
         OperatorError::Domain { code: "E555", .. }
@@ -314,15 +227,6 @@ fn calculix_errors_are_coded_and_features_declared() {
         assert!(f.element_tags.contains(&tag), "{tag}");
     }
     use msml_core::features::{normalise, supports, EnumKind, Feature};
-    assert!(supports(
-        &f,
-        &Feature::Enum(
-            EnumKind::LinearSolver,
-            normalise(EnumKind::LinearSolver, "CG")
-        )
-    ));
-    assert!(supports(
-        &f,
-        &Feature::Enum(EnumKind::TimeIntegration, "Newmark".into())
-    ));
+    assert!(supports(&f, &Feature::Enum(EnumKind::LinearSolver, normalise(EnumKind::LinearSolver, "CG"))));
+    assert!(supports(&f, &Feature::Enum(EnumKind::TimeIntegration, "Newmark".into())));
 }

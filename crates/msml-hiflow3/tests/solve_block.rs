@@ -11,10 +11,8 @@ use msml_hiflow3::solve::{solve_scene_file, SolveHooks};
 fn write_block(dir: &Path) -> (Vec<[f64; 3]>, Vec<[usize; 4]>) {
     let g = msml_fem::generate::box_mesh([6, 2, 2], [6.0, 1.0, 1.0]);
     let faces = msml_fem::boundary_faces(&g.nodes, &g.tets);
-    let mut grid = UnstructuredGrid {
-        points: g.nodes.iter().map(|p| P3::new(p[0], p[1], p[2])).collect(),
-        ..Default::default()
-    };
+    let mut grid =
+        UnstructuredGrid { points: g.nodes.iter().map(|p| P3::new(p[0], p[1], p[2])).collect(), ..Default::default() };
     let mut mats = Vec::new();
     for f in &faces {
         let p = f.map(|i| g.nodes[i]);
@@ -35,18 +33,13 @@ fn write_block(dir: &Path) -> (Vec<[f64; 3]>, Vec<[usize; 4]>) {
         grid.push_cell(CellKind::Tetra, &t.map(|i| i as u32));
         mats.push(10);
     }
-    grid.cell_data
-        .set(DataArray::int32(msml_geom::io::inp::MATERIAL_ARRAY, mats));
+    grid.cell_data.set(DataArray::int32(msml_geom::io::inp::MATERIAL_ARRAY, mats));
     msml_geom::io::write_grid(&dir.join("mesh.inp"), &grid, &Default::default()).unwrap();
     (g.nodes, g.tets)
 }
 
 fn scene(dir: &Path, instationary: bool, pressure: f64, bc: &BcData) -> std::path::PathBuf {
-    let mut s = Hf3Scene {
-        mesh_filename: "mesh.inp".into(),
-        bc_data_filename: "bc.xml".into(),
-        ..Default::default()
-    };
+    let mut s = Hf3Scene { mesh_filename: "mesh.inp".into(), bc_data_filename: "bc.xml".into(), ..Default::default() };
     let (e, nu) = (1000.0, 0.3);
     s.lambda = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
     s.mu = e / (2.0 * (1.0 + nu));
@@ -59,22 +52,10 @@ fn scene(dir: &Path, instationary: bool, pressure: f64, bc: &BcData) -> std::pat
     s.rayleigh_beta = 0.5;
     s.solver_name = "Direct".into();
     s.neumann = [
-        NeumannMaterial {
-            material: 20,
-            pressure,
-        },
-        NeumannMaterial {
-            material: 17,
-            pressure: 0.0,
-        },
-        NeumannMaterial {
-            material: 1234,
-            pressure: 1234.5,
-        },
-        NeumannMaterial {
-            material: 18,
-            pressure: 0.0,
-        },
+        NeumannMaterial { material: 20, pressure },
+        NeumannMaterial { material: 17, pressure: 0.0 },
+        NeumannMaterial { material: 1234, pressure: 1234.5 },
+        NeumannMaterial { material: 18, pressure: 0.0 },
     ];
     s.pressure_start_time = 0.0;
     s.pressure_end_time = 20.0;
@@ -88,33 +69,13 @@ fn run(p: &Path) -> msml_hiflow3::solve::SolveOutcome {
     let mut progress = |_: usize, _: usize| {};
     let mut log = |_: &str| {};
     let cancelled = || false;
-    solve_scene_file(
-        p,
-        &mut SolveHooks {
-            progress: &mut progress,
-            log: &mut log,
-            cancelled: &cancelled,
-        },
-    )
-    .unwrap()
+    solve_scene_file(p, &mut SolveHooks { progress: &mut progress, log: &mut log, cancelled: &cancelled }).unwrap()
 }
 
 fn displacement(file: &Path) -> Vec<[f64; 3]> {
     let g = msml_geom::io::read_grid(file).unwrap();
-    let (a, b, c) = (
-        g.point_data.get("u0").unwrap(),
-        g.point_data.get("u1").unwrap(),
-        g.point_data.get("u2").unwrap(),
-    );
-    (0..g.points.len())
-        .map(|i| {
-            [
-                a.values.get_f64(i),
-                b.values.get_f64(i),
-                c.values.get_f64(i),
-            ]
-        })
-        .collect()
+    let (a, b, c) = (g.point_data.get("u0").unwrap(), g.point_data.get("u1").unwrap(), g.point_data.get("u2").unwrap());
+    (0..g.points.len()).map(|i| [a.values.get_f64(i), b.values.get_f64(i), c.values.get_f64(i)]).collect()
 }
 
 #[test]
@@ -132,15 +93,8 @@ fn static_run_prescribes_suture_displacements_on_nodes() {
     }
     let out = run(&scene(dir.path(), false, 0.0, &bc));
     assert_eq!(out.files.len(), 1);
-    let name = out.files[0]
-        .file_name()
-        .unwrap()
-        .to_string_lossy()
-        .into_owned();
-    assert!(
-        name.starts_with("hf3_elastsim__solution_np1_RefLvl0_Tstep."),
-        "{name}"
-    );
+    let name = out.files[0].file_name().unwrap().to_string_lossy().into_owned();
+    assert!(name.starts_with("hf3_elastsim__solution_np1_RefLvl0_Tstep."), "{name}");
     let u = displacement(&out.files[0]);
     for (p, ui) in nodes.iter().zip(&u) {
         if p[0] == 0.0 {
@@ -152,15 +106,9 @@ fn static_run_prescribes_suture_displacements_on_nodes() {
         }
     }
     // Interior nodes move in between (monotone along the bar for u_x).
-    let mid = nodes
-        .iter()
-        .position(|p| (p[0] - 3.0).abs() < 1e-12 && p[1] == 0.5 && p[2] == 0.5)
-        .unwrap();
+    let mid = nodes.iter().position(|p| (p[0] - 3.0).abs() < 1e-12 && p[1] == 0.5 && p[2] == 0.5).unwrap();
     assert!(u[mid][0] > 0.02 && u[mid][0] < 0.04, "{:?}", u[mid]);
-    let side = msml_geom::series::SeriesIndex::read(&msml_geom::series::SeriesIndex::sidecar_path(
-        &out.index,
-    ))
-    .unwrap();
+    let side = msml_geom::series::SeriesIndex::read(&msml_geom::series::SeriesIndex::sidecar_path(&out.index)).unwrap();
     assert!(side.complete);
     assert!(msml_core::stream::completion_marker(&out.index).exists());
 }
@@ -190,14 +138,9 @@ fn dynamic_series_and_pressure_linearity() {
             (0..g.points.len()).any(|i| lid.values.get_i64(i) == 17)
                 && (0..g.points.len()).any(|i| lid.values.get_i64(i) == 18)
         );
-        assert_eq!(
-            g.cell_data.get("Material Id").unwrap().values.get_i64(0),
-            10
-        );
-        let side = msml_geom::series::SeriesIndex::read(
-            &msml_geom::series::SeriesIndex::sidecar_path(&out.index),
-        )
-        .unwrap();
+        assert_eq!(g.cell_data.get("Material Id").unwrap().values.get_i64(0), 10);
+        let side =
+            msml_geom::series::SeriesIndex::read(&msml_geom::series::SeriesIndex::sidecar_path(&out.index)).unwrap();
         assert_eq!(side.steps.len(), 7);
         assert!((side.material.unwrap().mu_kpa - 1000.0 / 2.6).abs() < 1e-9);
         finals.push(displacement(&out.files[6]));
@@ -208,10 +151,7 @@ fn dynamic_series_and_pressure_linearity() {
     assert!(max > 1e-6, "pressure had no effect");
     for (x, y) in a.iter().zip(b) {
         for k in 0..3 {
-            assert!(
-                (2.0 * x[k] - y[k]).abs() <= 1e-9 * max.max(1.0),
-                "{x:?} {y:?}"
-            );
+            assert!((2.0 * x[k] - y[k]).abs() <= 1e-9 * max.max(1.0), "{x:?} {y:?}");
         }
     }
 }

@@ -10,11 +10,7 @@ use msml_hiflow3::solve::{solve_scene_file, SolveError, SolveHooks};
 fn write_case(dir: &Path) -> std::path::PathBuf {
     let g = msml_fem::generate::box_mesh([4, 1, 1], [4.0, 1.0, 1.0]);
     let mut grid = msml_geom::UnstructuredGrid {
-        points: g
-            .nodes
-            .iter()
-            .map(|p| msml_geom::P3::new(p[0], p[1], p[2]))
-            .collect(),
+        points: g.nodes.iter().map(|p| msml_geom::P3::new(p[0], p[1], p[2])).collect(),
         ..Default::default()
     };
     for t in &g.tets {
@@ -30,11 +26,7 @@ fn write_case(dir: &Path) -> std::path::PathBuf {
         }
     }
     std::fs::write(dir.join("bc.xml"), bc.to_xml()).unwrap();
-    let mut s = Hf3Scene {
-        mesh_filename: "mesh.vtu".into(),
-        bc_data_filename: "bc.xml".into(),
-        ..Default::default()
-    };
+    let mut s = Hf3Scene { mesh_filename: "mesh.vtu".into(), bc_data_filename: "bc.xml".into(), ..Default::default() };
     s.lambda = 576.9;
     s.mu = 384.6;
     s.density = 1e-6;
@@ -50,14 +42,7 @@ fn solve(p: &Path) -> Result<msml_hiflow3::solve::SolveOutcome, SolveError> {
     let mut progress = |_: usize, _: usize| {};
     let mut log = |_: &str| {};
     let cancelled = || false;
-    solve_scene_file(
-        p,
-        &mut SolveHooks {
-            progress: &mut progress,
-            log: &mut log,
-            cancelled: &cancelled,
-        },
-    )
+    solve_scene_file(p, &mut SolveHooks { progress: &mut progress, log: &mut log, cancelled: &cancelled })
 }
 
 fn edit(p: &Path, from: &str, to: &str) {
@@ -87,17 +72,10 @@ fn bad_scene_values_name_file_line_and_column() {
     let p = write_case(dir.path());
     edit(&p, "<mu>", "<mu>soft");
     let e = solve(&p).unwrap_err();
-    let line = std::fs::read_to_string(&p)
-        .unwrap()
-        .lines()
-        .position(|l| l.contains("<mu>"))
-        .unwrap()
-        + 1;
+    let line = std::fs::read_to_string(&p).unwrap().lines().position(|l| l.contains("<mu>")).unwrap() + 1;
     let msg = e.to_string();
     assert!(
-        msg.contains(&format!("case_hf3.xml:{line}:"))
-            && msg.contains("ElasticityModel/mu")
-            && msg.contains("E512"),
+        msg.contains(&format!("case_hf3.xml:{line}:")) && msg.contains("ElasticityModel/mu") && msg.contains("E512"),
         "{msg}"
     );
     assert_eq!(e.exit_code(), 1);
@@ -119,10 +97,7 @@ fn bc_count_mismatch_and_missing_files_are_invalid_input() {
     )
     .unwrap();
     let e = solve(&p).unwrap_err();
-    assert!(
-        e.to_string().contains("E503") && e.to_string().contains("bc.xml:"),
-        "{e}"
-    );
+    assert!(e.to_string().contains("E503") && e.to_string().contains("bc.xml:"), "{e}");
     assert_eq!(e.exit_code(), 1);
 
     std::fs::write(&bc, text).unwrap();
@@ -136,26 +111,14 @@ fn bc_count_mismatch_and_missing_files_are_invalid_input() {
 fn unsupported_settings_are_invalid_input_and_solver_failures_are_not() {
     let dir = tempfile::tempdir().unwrap();
     let p = write_case(dir.path());
-    edit(
-        &p,
-        "<SolverName>CG</SolverName>",
-        "<SolverName>GMRES</SolverName>",
-    );
+    edit(&p, "<SolverName>CG</SolverName>", "<SolverName>GMRES</SolverName>");
     let e = solve(&p).unwrap_err();
     assert!(e.to_string().contains("LinearSolver/SolverName"), "{e}");
     assert_eq!(e.exit_code(), 1);
 
     // PCG (the literal iterative solver) capped at 2 iterations cannot converge to 1e-8: a solver failure naming the step.
-    edit(
-        &p,
-        "<SolverName>GMRES</SolverName>",
-        "<SolverName>PCG</SolverName>",
-    );
-    edit(
-        &p,
-        "<MaximumIterations>1500</MaximumIterations>",
-        "<MaximumIterations>2</MaximumIterations>",
-    );
+    edit(&p, "<SolverName>GMRES</SolverName>", "<SolverName>PCG</SolverName>");
+    edit(&p, "<MaximumIterations>1500</MaximumIterations>", "<MaximumIterations>2</MaximumIterations>");
     let e = solve(&p).unwrap_err();
     assert!(matches!(e, SolveError::Fem(_)), "{e:?}");
     assert!(e.to_string().contains("step"), "{e}");

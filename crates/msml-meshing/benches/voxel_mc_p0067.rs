@@ -24,11 +24,7 @@ fn cpu_s() -> f64 {
     let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
     let after = s.rsplit(')').next().unwrap_or("");
     let f: Vec<&str> = after.split_whitespace().collect();
-    let tick = |i: usize| {
-        f.get(i)
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(f64::NAN)
-    };
+    let tick = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
     (tick(11) + tick(12)) / 100.0
 }
 
@@ -38,36 +34,21 @@ fn reset_hwm() {
 }
 
 fn main() {
-    let seg = Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/mitral/P0067/segmentation.vtp"
-    ));
-    let out = std::env::var("MSML_BENCH_OUT")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|_| std::env::temp_dir());
+    let seg = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/mitral/P0067/segmentation.vtp"));
+    let out = std::env::var("MSML_BENCH_OUT").map(std::path::PathBuf::from).unwrap_or_else(|_| std::env::temp_dir());
     let surface = msml_geom::io::read_surface(seg).expect("read segmentation");
     println!(
         "threads: {}; load average: {}",
         rayon::current_num_threads(),
-        std::fs::read_to_string("/proc/loadavg")
-            .unwrap_or_default()
-            .trim()
+        std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim()
     );
     for (acc, sm) in [(10.0, 1.0), (7.0, 1.0)] {
         reset_hwm();
         let base = vm_hwm_mb();
         let (t, c) = (Instant::now(), cpu_s());
         let vti = out.join(format!("p0067_acc{acc}.vti"));
-        let (mv, st) = write_voxelized(
-            &surface,
-            &VoxelizeParams {
-                accuracy_level: acc,
-                smoothing: sm,
-            },
-            &vti,
-            90,
-        )
-        .unwrap();
+        let (mv, st) =
+            write_voxelized(&surface, &VoxelizeParams { accuracy_level: acc, smoothing: sm }, &vti, 90).unwrap();
         println!(
             "voxelize accuracy {acc} smoothing {sm}: {:.2} s wall, {:.2} s CPU, peak RSS {:.1} MB (before {:.1} MB); full grid {:?} h {:.11} \
              origin {:?}; crop {:?} at {:?}; samples {}; max {} >0 {} >=90 {}; file {} bytes",
@@ -116,11 +97,7 @@ fn main() {
     for (t_mm, layers) in [(0.5, 2), (1.0, 4)] {
         reset_hwm();
         let (t, c) = (Instant::now(), cpu_s());
-        let p = msml_meshing::extrude::ShellParams {
-            thickness: t_mm,
-            layers,
-            ..Default::default()
-        };
+        let p = msml_meshing::extrude::ShellParams { thickness: t_mm, layers, ..Default::default() };
         let shell = msml_meshing::extrude::extrude_leaflet_shell(&surface, &p).unwrap();
         let vtu = out.join("p0067_shell.vtu");
         msml_geom::io::write_tet_mesh(&vtu, &shell.mesh, &Default::default()).unwrap();

@@ -12,25 +12,16 @@ pub struct ConvertVtkToVtu;
 impl Operator for ConvertVtkToVtu {
     fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
         let input = ctx.input_path("VTKMesh")?.to_path_buf();
-        let grid =
-            crate::geomio::read_unstructured(&input).map_err(|e| OperatorError::file(&input, e))?;
+        let grid = crate::geomio::read_unstructured(&input).map_err(|e| OperatorError::file(&input, e))?;
         let out = ctx.output_path("VTKMeshAscii")?;
-        if !out
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("vtu"))
-        {
+        if !out.extension().is_some_and(|e| e.eq_ignore_ascii_case("vtu")) {
             return Err(OperatorError::param(
                 "targetFilename",
                 format!("{}: the extension must be .vtu", out.display()),
             ));
         }
         crate::geomio::write_unstructured(&grid, &out).map_err(|e| OperatorError::file(&out, e))?;
-        ctx.info(&format!(
-            "{} points, {} cells → {}",
-            grid.points.len(),
-            grid.num_cells(),
-            out.display()
-        ));
+        ctx.info(&format!("{} points, {} cells → {}", grid.points.len(), grid.num_cells(), out.display()));
         Ok(())
     }
 }

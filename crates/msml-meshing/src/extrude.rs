@@ -61,11 +61,7 @@ pub const LABEL_LOWER: i32 = 20;
 pub enum ExtrudeError {
     /// Parameter out of range.
     #[error("E421: parameter `{name}` = {value}: {reason}")]
-    BadParameter {
-        name: &'static str,
-        value: f64,
-        reason: &'static str,
-    },
+    BadParameter { name: &'static str, value: f64, reason: &'static str },
     /// No usable triangles.
     #[error("E422: the surface has no non-degenerate triangles")]
     Empty,
@@ -80,11 +76,7 @@ pub enum ExtrudeError {
     NoNormal(u32),
     /// A tet came out inverted or flat (thickness too large for the local curvature).
     #[error("E426: tet over triangle {triangle} in layer {layer} has volume {volume:e} mm³ ≤ 0; reduce `thickness`")]
-    Inverted {
-        triangle: usize,
-        layer: usize,
-        volume: f64,
-    },
+    Inverted { triangle: usize, layer: usize, volume: f64 },
     /// A triangle references a missing point or a coordinate is not finite.
     #[error("E427: {0}")]
     BadInput(String),
@@ -118,11 +110,7 @@ pub struct ShellParams {
 
 impl Default for ShellParams {
     fn default() -> Self {
-        ShellParams {
-            thickness: DEFAULT_THICKNESS,
-            layers: DEFAULT_LAYERS,
-            weld_tolerance: DEFAULT_WELD_TOLERANCE,
-        }
+        ShellParams { thickness: DEFAULT_THICKNESS, layers: DEFAULT_LAYERS, weld_tolerance: DEFAULT_WELD_TOLERANCE }
     }
 }
 
@@ -151,13 +139,7 @@ pub struct LeafletShell {
 /// Weld points closer than `tol`: the representative of each point (smallest index of its cluster).
 fn weld(points: &[P3], tol: f64) -> Vec<u32> {
     let cell = tol.max(1e-12) * 2.0;
-    let key = |p: &P3| {
-        [
-            (p.x / cell).floor() as i64,
-            (p.y / cell).floor() as i64,
-            (p.z / cell).floor() as i64,
-        ]
-    };
+    let key = |p: &P3| [(p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64];
     // Lookup only; iteration order of the map never reaches the output.
     let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
     let mut rep: Vec<u32> = (0..points.len() as u32).collect();
@@ -187,10 +169,7 @@ fn weld(points: &[P3], tol: f64) -> Vec<u32> {
 }
 
 /// Build the layered shell from an open leaflet surface.
-pub fn extrude_leaflet_shell(
-    surface: &TriSurface,
-    params: &ShellParams,
-) -> Result<LeafletShell, ExtrudeError> {
+pub fn extrude_leaflet_shell(surface: &TriSurface, params: &ShellParams) -> Result<LeafletShell, ExtrudeError> {
     if !(params.thickness.is_finite() && params.thickness > 0.0) {
         return Err(ExtrudeError::BadParameter {
             name: "thickness",
@@ -200,9 +179,7 @@ pub fn extrude_leaflet_shell(
     }
     if params.layers == 0 || params.layers > 64 {
         return Err(ExtrudeError::BadParameter {
-            name: "layers",
-            value: params.layers as f64,
-            reason: "must be 1…64",
+            name: "layers", value: params.layers as f64, reason: "must be 1…64"
         });
     }
     if !(params.weld_tolerance.is_finite() && params.weld_tolerance >= 0.0) {
@@ -215,16 +192,12 @@ pub fn extrude_leaflet_shell(
     let np = surface.points.len();
     for (i, p) in surface.points.iter().enumerate() {
         if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
-            return Err(ExtrudeError::BadInput(format!(
-                "point {i} has a non-finite coordinate"
-            )));
+            return Err(ExtrudeError::BadInput(format!("point {i} has a non-finite coordinate")));
         }
     }
     for (t, tri) in surface.triangles.iter().enumerate() {
         if tri.iter().any(|&v| v as usize >= np) {
-            return Err(ExtrudeError::BadInput(format!(
-                "triangle {t} references a point beyond {np}"
-            )));
+            return Err(ExtrudeError::BadInput(format!("triangle {t} references a point beyond {np}")));
         }
     }
     let vertex_ids: Option<Vec<i64>> = surface
@@ -308,8 +281,7 @@ pub fn extrude_leaflet_shell(
         }
         i = j;
     }
-    let has_directed =
-        |t: &[u32; 3], a: u32, b: u32| (0..3).any(|e| t[e] == a && t[(e + 1) % 3] == b);
+    let has_directed = |t: &[u32; 3], a: u32, b: u32| (0..3).any(|e| t[e] == a && t[(e + 1) % 3] == b);
     let mut comp = vec![usize::MAX; tris.len()];
     let mut components = 0;
     for seed in 0..tris.len() {
@@ -349,10 +321,7 @@ pub fn extrude_leaflet_shell(
     for (t, tri) in tris.iter().enumerate() {
         comp_normal[comp[t]] += face_normal(tri);
     }
-    let atrial = ids
-        .as_ref()
-        .and_then(|ids| atrial_axis(&points, ids))
-        .unwrap_or_else(|| comp_normal[0].normalize());
+    let atrial = ids.as_ref().and_then(|ids| atrial_axis(&points, ids)).unwrap_or_else(|| comp_normal[0].normalize());
     for c in 0..components {
         if comp_normal[c].dot(&atrial) < 0.0 {
             for (t, tri) in tris.iter_mut().enumerate() {
@@ -416,14 +385,10 @@ pub fn extrude_leaflet_shell(
     // A prism over a face stays positive for small offsets only if every vertex normal has a positive component
     // along the face normal. At sharp folds the area-weighted mean can miss that cone: nudge such normals
     // towards the faces they lean away from (a few deterministic sweeps).
-    let unit_face: Vec<V3> = tris
-        .iter()
-        .map(|tri| face_normal(tri).normalize())
-        .collect();
+    let unit_face: Vec<V3> = tris.iter().map(|tri| face_normal(tri).normalize()).collect();
     let mut vertex_faces: Vec<Vec<u32>> = vec![Vec::new(); n];
     for (ti, tri) in tris.iter().enumerate() {
-        tri.iter()
-            .for_each(|&v| vertex_faces[v as usize].push(ti as u32));
+        tri.iter().for_each(|&v| vertex_faces[v as usize].push(ti as u32));
     }
     for v in 0..n {
         for _ in 0..NORMAL_SWEEPS {
@@ -455,14 +420,8 @@ pub fn extrude_leaflet_shell(
         let [p, q, r] = s;
         let cand = [
             ([node(p, l), node(q, l), node(r, l), node(r, l + 1)], true),
-            (
-                [node(p, l), node(q, l), node(q, l + 1), node(r, l + 1)],
-                false,
-            ),
-            (
-                [node(p, l), node(p, l + 1), node(q, l + 1), node(r, l + 1)],
-                true,
-            ),
+            ([node(p, l), node(q, l), node(q, l + 1), node(r, l + 1)], false),
+            ([node(p, l), node(p, l + 1), node(q, l + 1), node(r, l + 1)], true),
         ];
         cand.map(|(mut tet, positive_if_even)| {
             if positive_if_even != even {
@@ -498,11 +457,7 @@ pub fn extrude_leaflet_shell(
                 for tet in prism_tets(tri, l) {
                     let vol = volume(&mesh_points, &tet);
                     if !(vol > 0.0) {
-                        failure.get_or_insert(ExtrudeError::Inverted {
-                            triangle: ti,
-                            layer: l,
-                            volume: vol,
-                        });
+                        failure.get_or_insert(ExtrudeError::Inverted { triangle: ti, layer: l, volume: vol });
                         tri.iter().for_each(|&v| shrink[v as usize] = true);
                     }
                 }
@@ -565,8 +520,7 @@ pub fn extrude_leaflet_shell(
         btris.push(tri.map(|v| node(v, layers)));
         blabel.push(side[ti]);
     }
-    let boundary_set: std::collections::BTreeSet<(u32, u32)> =
-        boundary_edges.iter().copied().collect();
+    let boundary_set: std::collections::BTreeSet<(u32, u32)> = boundary_edges.iter().copied().collect();
     for tri in &tris {
         for e in 0..3 {
             let (a, b) = (tri[e], tri[(e + 1) % 3]);
@@ -592,12 +546,8 @@ pub fn extrude_leaflet_shell(
         let per_layer: Vec<i32> = (0..=layers).flat_map(|_| ids.iter().copied()).collect();
         point_data.set(DataArray::int32("VertexIDs", per_layer));
     }
-    point_data.set(DataArray::int32(
-        "ShellLayer",
-        (0..=layers)
-            .flat_map(|l| std::iter::repeat_n(l as i32, n))
-            .collect(),
-    ));
+    point_data
+        .set(DataArray::int32("ShellLayer", (0..=layers).flat_map(|l| std::iter::repeat_n(l as i32, n)).collect()));
     let mut cell_data = Attributes::default();
     cell_data.set(DataArray::int32("Materials", vec![1; tets.len()]));
     cell_data.set(DataArray::int32("LeafletLabel", tet_side));
@@ -637,9 +587,7 @@ fn atrial_axis(points: &[P3], ids: &[i32]) -> Option<V3> {
         lm.push(points[ids.iter().position(|&x| x == k)?]);
     }
     let c = P3::from(lm.iter().fold(V3::zeros(), |s, p| s + p.coords) / 16.0);
-    let a: V3 = (0..16)
-        .map(|i| 0.5 * (lm[i] - c).cross(&(lm[(i + 1) % 16] - c)))
-        .sum();
+    let a: V3 = (0..16).map(|i| 0.5 * (lm[i] - c).cross(&(lm[(i + 1) % 16] - c))).sum();
     let l = a.norm();
     (l > 0.0).then(|| -a / l)
 }
@@ -654,27 +602,21 @@ impl msml_core::Operator for ExtrudeLeafletShellOperator {
         let input = ctx.input_path("surfaceMesh")?.to_path_buf();
         let layers = ctx.param_i64_or("layers", DEFAULT_LAYERS as i64)?;
         if !(1..=64).contains(&layers) {
-            return Err(OperatorError::param(
-                "layers",
-                format!("{layers} is outside 1…64"),
-            ));
+            return Err(OperatorError::param("layers", format!("{layers} is outside 1…64")));
         }
         let params = ShellParams {
             thickness: ctx.param_f64_or("thickness", DEFAULT_THICKNESS)?,
             layers: layers as usize,
             weld_tolerance: ctx.param_f64_or("weldTolerance", DEFAULT_WELD_TOLERANCE)?,
         };
-        let surface =
-            crate::geomio::read_surface(&input).map_err(|e| OperatorError::file(&input, e))?;
+        let surface = crate::geomio::read_surface(&input).map_err(|e| OperatorError::file(&input, e))?;
         let shell = extrude_leaflet_shell(&surface, &params)
             .map_err(|e| OperatorError::domain(e.code(), format!("{}: {e}", input.display())))?;
         let out = ctx.output_path("mesh")?;
-        crate::geomio::write_tet_mesh(&shell.mesh, &out)
-            .map_err(|e| OperatorError::file(&out, e))?;
+        crate::geomio::write_tet_mesh(&shell.mesh, &out).map_err(|e| OperatorError::file(&out, e))?;
         if ctx.final_output_path("boundarySurface").is_some() {
             let b = ctx.output_path("boundarySurface")?;
-            crate::geomio::write_surface(&shell.boundary, &b)
-                .map_err(|e| OperatorError::file(&b, e))?;
+            crate::geomio::write_surface(&shell.boundary, &b).map_err(|e| OperatorError::file(&b, e))?;
         }
         ctx.info(&format!(
             "{} points welded, {} triangles dropped, {} component(s), atrial axis ({:.3}, {:.3}, {:.3}); \

@@ -65,14 +65,7 @@ fn corner(c: u8) -> [i64; 3] {
 
 /// The six Freudenthal tetrahedra of a cube as corner bitmasks, each positively oriented for positive spacing.
 fn freudenthal_tets() -> [[u8; 4]; 6] {
-    let perms: [[u8; 3]; 6] = [
-        [1, 2, 4],
-        [1, 4, 2],
-        [2, 1, 4],
-        [2, 4, 1],
-        [4, 1, 2],
-        [4, 2, 1],
-    ];
+    let perms: [[u8; 3]; 6] = [[1, 2, 4], [1, 4, 2], [2, 1, 4], [2, 4, 1], [4, 1, 2], [4, 2, 1]];
     let mut out = [[0u8; 4]; 6];
     for (n, p) in perms.iter().enumerate() {
         let mut t = [0u8, p[0], p[0] | p[1], 7];
@@ -80,11 +73,7 @@ fn freudenthal_tets() -> [[u8; 4]; 6] {
             let o = corner(c);
             V3::new(o[0] as f64, o[1] as f64, o[2] as f64)
         };
-        if (v(t[1]) - v(t[0]))
-            .cross(&(v(t[2]) - v(t[0])))
-            .dot(&(v(t[3]) - v(t[0])))
-            < 0.0
-        {
+        if (v(t[1]) - v(t[0])).cross(&(v(t[2]) - v(t[0]))).dot(&(v(t[3]) - v(t[0]))) < 0.0 {
             t.swap(2, 3);
         }
         out[n] = t;
@@ -139,18 +128,10 @@ fn case_table() -> [CaseEntry; 16] {
         let inside: Vec<usize> = (0..4).filter(|&i| mask >> i & 1 == 1).collect();
         match inside.len() {
             1 | 3 => {
-                let lone = if inside.len() == 1 {
-                    inside[0]
-                } else {
-                    (0..4).find(|i| !inside.contains(i)).unwrap()
-                };
+                let lone = if inside.len() == 1 { inside[0] } else { (0..4).find(|i| !inside.contains(i)).unwrap() };
                 let p = even_order(&[lone]);
                 // Triangle (l·o1, l·o2, l·o3) has its normal pointing away from `l`: outward if `l` is inside.
-                let (o2, o3) = if inside.len() == 1 {
-                    (p[2], p[3])
-                } else {
-                    (p[3], p[2])
-                };
+                let (o2, o3) = if inside.len() == 1 { (p[2], p[3]) } else { (p[3], p[2]) };
                 entry.kind = 1;
                 entry.edges = [[lone, p[1]], [lone, o2], [lone, o3], [0, 0]];
             }
@@ -211,12 +192,7 @@ struct CubeCase {
 
 fn cube_cases() -> Vec<CubeCase> {
     let edges = cube_edges();
-    let edge_of = |a: u8, b: u8| {
-        edges
-            .iter()
-            .position(|&(x, y)| (x, y) == (a.min(b), a.max(b)))
-            .unwrap() as u8
-    };
+    let edge_of = |a: u8, b: u8| edges.iter().position(|&(x, y)| (x, y) == (a.min(b), a.max(b))).unwrap() as u8;
     // Faces: corners counter-clockwise seen from outside, and the face bit mask of every edge.
     let mut faces: Vec<[u8; 4]> = Vec::new();
     for ax in 0..3 {
@@ -273,8 +249,7 @@ fn cube_cases() -> Vec<CubeCase> {
                 e = next[e] as usize;
             }
             let n = lp.len();
-            let ok =
-                |a: usize, b: usize| edge_faces[lp[a] as usize] & edge_faces[lp[b] as usize] == 0;
+            let ok = |a: usize, b: usize| edge_faces[lp[a] as usize] & edge_faces[lp[b] as usize] == 0;
             let cut = match n {
                 3 => LoopCut::Fan(0),
                 4 => {
@@ -285,9 +260,7 @@ fn cube_cases() -> Vec<CubeCase> {
                         LoopCut::Centre
                     }
                 }
-                _ => (0..n)
-                    .find(|&s| (2..n - 1).all(|k| ok(s, (s + k) % n)))
-                    .map_or(LoopCut::Centre, LoopCut::Fan),
+                _ => (0..n).find(|&s| (2..n - 1).all(|k| ok(s, (s + k) % n))).map_or(LoopCut::Centre, LoopCut::Fan),
             };
             case.loops.push((lp, cut));
         }
@@ -317,16 +290,10 @@ impl<T: Sample> Field<'_, T> {
     /// Value at lattice point `p`, `None` outside the image.
     #[inline]
     fn value(&self, p: [i64; 3]) -> Option<f64> {
-        if p.iter()
-            .zip(self.dims.iter())
-            .any(|(&x, &n)| x < 0 || x >= n as i64)
-        {
+        if p.iter().zip(self.dims.iter()).any(|(&x, &n)| x < 0 || x >= n as i64) {
             return None;
         }
-        Some(
-            self.v[p[0] as usize + self.dims[0] * (p[1] as usize + self.dims[1] * p[2] as usize)]
-                .f(),
-        )
+        Some(self.v[p[0] as usize + self.dims[0] * (p[1] as usize + self.dims[1] * p[2] as usize)].f())
     }
     #[inline]
     fn inside(&self, p: [i64; 3]) -> bool {
@@ -345,22 +312,13 @@ pub fn extract_isosurface(image: &ImageData, iso: f64) -> Result<TriSurface, Iso
 }
 
 /// [`extract_isosurface`] with an explicit [`IsoMethod`].
-pub fn extract_isosurface_with(
-    image: &ImageData,
-    iso: f64,
-    method: IsoMethod,
-) -> Result<TriSurface, IsoSurfaceError> {
+pub fn extract_isosurface_with(image: &ImageData, iso: f64, method: IsoMethod) -> Result<TriSurface, IsoSurfaceError> {
     if !iso.is_finite() {
         return Err(IsoSurfaceError::BadIso(iso));
     }
-    let arr = image
-        .scalars()
-        .ok_or_else(|| IsoSurfaceError::BadImage("the image has no point data".into()))?;
+    let arr = image.scalars().ok_or_else(|| IsoSurfaceError::BadImage("the image has no point data".into()))?;
     if arr.components != 1 {
-        return Err(IsoSurfaceError::BadImage(format!(
-            "`{}` has {} components, expected 1",
-            arr.name, arr.components
-        )));
+        return Err(IsoSurfaceError::BadImage(format!("`{}` has {} components, expected 1", arr.name, arr.components)));
     }
     if arr.values.len() != image.num_voxels() {
         return Err(IsoSurfaceError::BadImage(format!(
@@ -386,17 +344,8 @@ pub fn extract_isosurface_with(
     }
 }
 
-fn run<T: Sample>(
-    v: &[T],
-    image: &ImageData,
-    iso: f64,
-    method: IsoMethod,
-) -> Result<TriSurface, IsoSurfaceError> {
-    let field = Field {
-        v,
-        dims: image.dims,
-        iso,
-    };
+fn run<T: Sample>(v: &[T], image: &ImageData, iso: f64, method: IsoMethod) -> Result<TriSurface, IsoSurfaceError> {
+    let field = Field { v, dims: image.dims, iso };
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut any_inside = false;
     for x in v.iter() {
@@ -406,11 +355,7 @@ fn run<T: Sample>(
         any_inside |= x >= iso;
     }
     if !any_inside {
-        return Err(IsoSurfaceError::Empty {
-            iso,
-            min: lo,
-            max: hi,
-        });
+        return Err(IsoSurfaceError::Empty { iso, min: lo, max: hi });
     }
     let tets = freudenthal_tets();
     let table = case_table();
@@ -467,9 +412,7 @@ fn run<T: Sample>(
         let c = [l % px - 1, (l / px) % py - 1, l / (px * py) - 1];
         let (lp, _) = &cases[cube_mask(c)].loops[(k & 7) as usize];
         let ks = loop_keys(c, lp);
-        let sum = ks
-            .iter()
-            .fold(V3::zeros(), |s, &k| s + edge_position(k).coords);
+        let sum = ks.iter().fold(V3::zeros(), |s, &k| s + edge_position(k).coords);
         P3::from(sum / ks.len() as f64)
     };
     // Cells from −1 to n−1 on each axis: the ring of cells outside the image closes the surface.
@@ -575,12 +518,7 @@ fn run<T: Sample>(
                         if e.kind == 1 {
                             push(ek(e.edges[0]), ek(e.edges[1]), ek(e.edges[2]));
                         } else {
-                            let q = [
-                                ek(e.edges[0]),
-                                ek(e.edges[1]),
-                                ek(e.edges[2]),
-                                ek(e.edges[3]),
-                            ];
+                            let q = [ek(e.edges[0]), ek(e.edges[1]), ek(e.edges[2]), ek(e.edges[3])];
                             // Split along the shorter diagonal (ties: ac–bd) for better triangles.
                             let d02 = (position(q[0]) - position(q[2])).norm_squared();
                             let d13 = (position(q[1]) - position(q[3])).norm_squared();
@@ -618,21 +556,11 @@ fn run<T: Sample>(
     drop(ids);
     let points: Vec<P3> = keys.par_iter().map(|&k| position(k)).collect();
     let normals = vertex_normals(&points, &triangles);
-    let mut surface = TriSurface {
-        points,
-        triangles,
-        coord_type: CoordType::Float32,
-        ..Default::default()
-    };
+    let mut surface = TriSurface { points, triangles, coord_type: CoordType::Float32, ..Default::default() };
     surface.point_data.set(DataArray::new(
         "Normals",
         3,
-        ArrayValues::Float32(
-            normals
-                .iter()
-                .flat_map(|n| [n.x as f32, n.y as f32, n.z as f32])
-                .collect(),
-        ),
+        ArrayValues::Float32(normals.iter().flat_map(|n| [n.x as f32, n.y as f32, n.z as f32]).collect()),
     ));
     Ok(surface)
 }
@@ -665,8 +593,7 @@ impl msml_core::Operator for MarchingCubeOperator {
         use msml_core::OperatorError;
         let input = ctx.input_path("image")?.to_path_buf();
         let iso = ctx.param_f64("isoValue")?;
-        let image =
-            crate::geomio::read_image(&input).map_err(|e| OperatorError::file(&input, e))?;
+        let image = crate::geomio::read_image(&input).map_err(|e| OperatorError::file(&input, e))?;
         let surface = extract_isosurface(&image, iso)
             .map_err(|e| OperatorError::domain(e.code(), format!("{}: {e}", input.display())))?;
         drop(image);

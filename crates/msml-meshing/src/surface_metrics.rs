@@ -79,9 +79,7 @@ impl SurfaceMetrics {
         let c = if points.is_empty() {
             P3::origin()
         } else {
-            let s = points
-                .iter()
-                .fold(nalgebra::Vector3::zeros(), |s, p| s + p.coords);
+            let s = points.iter().fold(nalgebra::Vector3::zeros(), |s, p| s + p.coords);
             P3::from(s / points.len() as f64)
         };
         let (area, volume) = triangles
@@ -92,10 +90,7 @@ impl SurfaceMetrics {
                 (0.5 * n.norm(), a.dot(&b.cross(&cc)) / 6.0)
             })
             .reduce(|| (0.0, 0.0), |x, y| (x.0 + y.0, x.1 + y.1));
-        let mut sorted: Vec<[u64; 3]> = points
-            .iter()
-            .map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
-            .collect();
+        let mut sorted: Vec<[u64; 3]> = points.iter().map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]).collect();
         sorted.par_sort_unstable();
         let duplicate_points = sorted.windows(2).filter(|w| w[0] == w[1]).count();
         SurfaceMetrics {
@@ -127,9 +122,7 @@ pub(crate) struct UnionFind {
 
 impl UnionFind {
     pub(crate) fn new(n: usize) -> Self {
-        UnionFind {
-            parent: (0..n).collect(),
-        }
+        UnionFind { parent: (0..n).collect() }
     }
     pub(crate) fn find(&mut self, mut x: usize) -> usize {
         while self.parent[x] != x {

@@ -36,11 +36,7 @@ pub enum VoxelizeError {
     EmptySurface(String),
     /// A parameter is out of range.
     #[error("E402: parameter `{name}` = {value}: {reason}")]
-    BadParameter {
-        name: &'static str,
-        value: f64,
-        reason: &'static str,
-    },
+    BadParameter { name: &'static str, value: f64, reason: &'static str },
     /// A triangle would need an unreasonable number of samples (tiny `δ` or a huge triangle).
     #[error("E403: triangle {triangle} needs n = {n} subdivisions (δ = {delta} mm); lower accuracy_level")]
     TooManySamples { triangle: usize, n: f64, delta: f64 },
@@ -101,11 +97,7 @@ impl VoxelGrid {
             dims[a] = ceil_tol(((d - 1.0) * h + 40.0) / h) as usize;
             origin[a] = lo[a] + h / 2.0 - 20.0;
         }
-        Ok(VoxelGrid {
-            origin,
-            spacing: h,
-            dims,
-        })
+        Ok(VoxelGrid { origin, spacing: h, dims })
     }
 
     /// Number of lattice points of the full grid.
@@ -149,10 +141,7 @@ pub struct VoxelizeParams {
 
 impl Default for VoxelizeParams {
     fn default() -> Self {
-        VoxelizeParams {
-            accuracy_level: 8.0,
-            smoothing: 2.0,
-        }
+        VoxelizeParams { accuracy_level: 8.0, smoothing: 2.0 }
     }
 }
 
@@ -189,16 +178,11 @@ impl GaussianKernel {
     /// The kernel for standard deviation `sigma` (voxels), as VTK computes it.
     pub fn vtk(sigma: f64) -> GaussianKernel {
         if sigma == 0.0 {
-            return GaussianKernel {
-                radius: 0,
-                weights: vec![1.0],
-            };
+            return GaussianKernel { radius: 0, weights: vec![1.0] };
         }
         let radius = (sigma * VTK_RADIUS_FACTOR) as usize;
         let r = radius as i64;
-        let mut weights: Vec<f64> = (-r..=r)
-            .map(|x| (-((x * x) as f64) / (sigma * sigma * 2.0)).exp())
-            .collect();
+        let mut weights: Vec<f64> = (-r..=r).map(|x| (-((x * x) as f64) / (sigma * sigma * 2.0)).exp()).collect();
         let sum: f64 = weights.iter().sum();
         for w in &mut weights {
             *w /= sum;
@@ -299,18 +283,13 @@ impl MarkerVolume {
 }
 
 /// Sample the surface and mark the lattice points hit, inside the crop box for a kernel of half-width `radius`.
-pub fn mark_surface(
-    surface: &TriSurface,
-    params: &VoxelizeParams,
-) -> Result<MarkerVolume, VoxelizeError> {
+pub fn mark_surface(surface: &TriSurface, params: &VoxelizeParams) -> Result<MarkerVolume, VoxelizeError> {
     params.validate()?;
     let grid = VoxelGrid::for_surface(surface)?;
     let np = surface.points.len();
     for (t, tri) in surface.triangles.iter().enumerate() {
         if tri.iter().any(|&v| v as usize >= np) {
-            return Err(VoxelizeError::EmptySurface(format!(
-                "triangle {t} references a point beyond {np}"
-            )));
+            return Err(VoxelizeError::EmptySurface(format!("triangle {t} references a point beyond {np}")));
         }
     }
     // Non-triangle cells made the original's av_len return 1 (its error value, used as a length); keep that.
@@ -326,9 +305,7 @@ pub fn mark_surface(
     };
     let delta = av_len / params.accuracy_level;
     if !(delta > 0.0) {
-        return Err(VoxelizeError::EmptySurface(
-            "mean first-edge length is zero".into(),
-        ));
+        return Err(VoxelizeError::EmptySurface("mean first-edge length is zero".into()));
     }
     let radius = GaussianKernel::vtk(params.smoothing).radius;
     let h = grid.spacing;
@@ -357,11 +334,7 @@ pub fn mark_surface(
         let c = pts[tri[2] as usize] - p0;
         let n = (2.0 * (b.norm() + c.norm()) / delta).floor();
         if n > MAX_SUBDIVISIONS {
-            return Err(VoxelizeError::TooManySamples {
-                triangle: t,
-                n,
-                delta,
-            });
+            return Err(VoxelizeError::TooManySamples { triangle: t, n, delta });
         }
     }
     let samples: u64 = surface
@@ -399,15 +372,7 @@ pub fn mark_surface(
         })
         .sum();
     let bits = bits.into_iter().map(|a| a.into_inner()).collect();
-    Ok(MarkerVolume {
-        grid,
-        lo,
-        dims,
-        bits,
-        samples,
-        delta,
-        av_len,
-    })
+    Ok(MarkerVolume { grid, lo, dims, bits, samples, delta, av_len })
 }
 
 /// Value statistics of a smoothed image (for logs, tests and benchmarks).
@@ -434,29 +399,19 @@ impl VoxelStats {
 }
 
 /// Voxelise and smooth in memory: the cropped image (UInt32 `ImageScalars`) on the original lattice.
-pub fn voxelize(
-    surface: &TriSurface,
-    params: &VoxelizeParams,
-) -> Result<(ImageData, MarkerVolume), VoxelizeError> {
+pub fn voxelize(surface: &TriSurface, params: &VoxelizeParams) -> Result<(ImageData, MarkerVolume), VoxelizeError> {
     let mv = mark_surface(surface, params)?;
     let kernel = GaussianKernel::vtk(params.smoothing);
     let [nx, ny, nz] = mv.dims;
     let mut values = vec![0u32; nx * ny * nz];
-    values
-        .par_chunks_mut(nx * ny)
-        .enumerate()
-        .for_each(|(k, s)| mv.smoothed_slice(k, &kernel, s));
+    values.par_chunks_mut(nx * ny).enumerate().for_each(|(k, s)| mv.smoothed_slice(k, &kernel, s));
     let h = mv.grid.spacing;
     let img = ImageData {
         origin: mv.crop_origin(),
         spacing: [h, h, h],
         dims: mv.dims,
         point_data: msml_geom::Attributes {
-            arrays: vec![DataArray::new(
-                "ImageScalars",
-                1,
-                ArrayValues::UInt32(values),
-            )],
+            arrays: vec![DataArray::new("ImageScalars", 1, ArrayValues::UInt32(values))],
         },
     };
     Ok((img, mv))
@@ -478,26 +433,16 @@ pub fn write_voxelized(
 ) -> Result<(MarkerVolume, VoxelStats), VoxelizeError> {
     let mv = mark_surface(surface, params)?;
     let kernel = GaussianKernel::vtk(params.smoothing);
-    let legacy = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("vtk"));
-    let werr = |e: std::io::Error| VoxelizeError::Write {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    };
+    let legacy = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("vtk"));
+    let werr = |e: std::io::Error| VoxelizeError::Write { path: path.display().to_string(), message: e.to_string() };
     let [nx, ny, nz] = mv.dims;
-    let mut stats = VoxelStats {
-        threshold,
-        ..Default::default()
-    };
+    let mut stats = VoxelStats { threshold, ..Default::default() };
     let file = File::create(path).map_err(werr)?;
     let mut w = BufWriter::new(file);
     let mut batches = (0..nz).step_by(SLICE_BATCH).map(|k0| {
         let k1 = (k0 + SLICE_BATCH).min(nz);
         let mut buf = vec![0u32; nx * ny * (k1 - k0)];
-        buf.par_chunks_mut(nx * ny)
-            .enumerate()
-            .for_each(|(dk, s)| mv.smoothed_slice(k0 + dk, &kernel, s));
+        buf.par_chunks_mut(nx * ny).enumerate().for_each(|(dk, s)| mv.smoothed_slice(k0 + dk, &kernel, s));
         buf
     });
     let h = mv.grid.spacing;
@@ -605,8 +550,7 @@ impl msml_core::Operator for SurfaceToVoxelDataOperator {
             accuracy_level: ctx.param_f64_or("accuracy_level", 8.0)?,
             smoothing: ctx.param_f64_or("smoothing", 2.0)?,
         };
-        let surface =
-            crate::geomio::read_surface(&input).map_err(|e| OperatorError::file(&input, e))?;
+        let surface = crate::geomio::read_surface(&input).map_err(|e| OperatorError::file(&input, e))?;
         let out = ctx.output_path("image")?;
         let (mv, stats) = write_voxelized(&surface, &params, &out, 90).map_err(|e| match e {
             VoxelizeError::Write { .. } => OperatorError::file(&out, e),
@@ -616,15 +560,24 @@ impl msml_core::Operator for SurfaceToVoxelDataOperator {
         ctx.info(&format!(
             "grid {}×{}×{} (h = {:.11} mm, origin {:?}); written crop {}×{}×{} at lattice offset {:?}; \
              av_len {:.4} mm, δ {:.4} mm, {} samples; max {}, {} voxels > 0, {} ≥ 90",
-            g.dims[0], g.dims[1], g.dims[2], g.spacing, g.origin, mv.dims[0], mv.dims[1], mv.dims[2], mv.lo,
-            mv.av_len, mv.delta, mv.samples, stats.max, stats.nonzero, stats.at_least_threshold
+            g.dims[0],
+            g.dims[1],
+            g.dims[2],
+            g.spacing,
+            g.origin,
+            mv.dims[0],
+            mv.dims[1],
+            mv.dims[2],
+            mv.lo,
+            mv.av_len,
+            mv.delta,
+            mv.samples,
+            stats.max,
+            stats.nonzero,
+            stats.at_least_threshold
         ));
         Ok(())
     }
 }
 
-msml_core::register_operator!(
-    "SurfaceToVoxelDataOperator",
-    "1.0.0",
-    SurfaceToVoxelDataOperator
-);
+msml_core::register_operator!("SurfaceToVoxelDataOperator", "1.0.0", SurfaceToVoxelDataOperator);

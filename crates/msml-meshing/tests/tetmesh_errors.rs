@@ -25,10 +25,7 @@ fn out_of_range_parameters() {
         ("facetAngle", Box::new(|p| p.facet_angle = 0.0)),
         ("facetSize", Box::new(|p| p.facet_size = 0.0)),
         ("facetDistance", Box::new(|p| p.facet_distance = -1.0)),
-        (
-            "cellRadiusEdgeRatio",
-            Box::new(|p| p.cell_radius_edge_ratio = 1.9),
-        ),
+        ("cellRadiusEdgeRatio", Box::new(|p| p.cell_radius_edge_ratio = 1.9)),
         ("cellSize", Box::new(|p| p.cell_size = f64::NAN)),
         ("cellSize", Box::new(|p| p.cell_size = f64::INFINITY)),
     ];
@@ -37,10 +34,7 @@ fn out_of_range_parameters() {
         f(&mut p);
         match mesh_volume(&s, &p) {
             Err(MeshingError::InvalidParameter { name: n, .. }) => assert_eq!(n, name),
-            other => panic!(
-                "{name}: expected InvalidParameter, got {:?}",
-                other.map(|x| x.1)
-            ),
+            other => panic!("{name}: expected InvalidParameter, got {:?}", other.map(|x| x.1)),
         }
     }
     // The boundary values are accepted.
@@ -81,18 +75,13 @@ fn pinched_vertex_is_rejected() {
     let a = sphere(1.0, [0.0; 3], 1).surface;
     let b = sphere(1.0, [2.0, 0.0, 0.0], 1).surface;
     // Vertex of a with max x and vertex of b with min x.
-    let ia = (0..a.points.len())
-        .max_by(|&i, &j| a.points[i].x.total_cmp(&a.points[j].x))
-        .unwrap() as u32;
-    let ib = (0..b.points.len())
-        .min_by(|&i, &j| b.points[i].x.total_cmp(&b.points[j].x))
-        .unwrap() as u32;
+    let ia = (0..a.points.len()).max_by(|&i, &j| a.points[i].x.total_cmp(&a.points[j].x)).unwrap() as u32;
+    let ib = (0..b.points.len()).min_by(|&i, &j| b.points[i].x.total_cmp(&b.points[j].x)).unwrap() as u32;
     let off = a.points.len() as u32;
     let mut s = a.clone();
     s.points.extend(b.points.iter().copied());
     for t in &b.triangles {
-        s.triangles
-            .push(t.map(|v| if v == ib { ia } else { v + off }));
+        s.triangles.push(t.map(|v| if v == ib { ia } else { v + off }));
     }
     let (code, msg) = code_of(&s, &ok_params());
     assert_eq!(code, "E411", "{msg}");
@@ -107,16 +96,14 @@ fn self_intersection_is_rejected() {
     let off = a.points.len() as u32;
     let mut s = a.clone();
     s.points.extend(b.points.iter().copied());
-    s.triangles
-        .extend(b.triangles.iter().map(|t| t.map(|v| v + off)));
+    s.triangles.extend(b.triangles.iter().map(|t| t.map(|v| v + off)));
     let (code, msg) = code_of(&s, &ok_params());
     assert_eq!(code, "E415", "{msg}");
     // Disjoint copies are fine.
     let c = sphere(2.0, [10.0, 0.0, 0.0], 2).surface;
     let mut s = a.clone();
     s.points.extend(c.points.iter().copied());
-    s.triangles
-        .extend(c.triangles.iter().map(|t| t.map(|v| v + off)));
+    s.triangles.extend(c.triangles.iter().map(|t| t.map(|v| v + off)));
     let (_, r) = mesh_volume(&s, &ok_params()).expect("two disjoint spheres mesh");
     assert_eq!(r.components, 2);
 }

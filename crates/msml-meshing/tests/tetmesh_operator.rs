@@ -12,24 +12,12 @@ use msml_geom::io::{read_tet_mesh, write_surface, WriteOptions};
 use msml_meshing::tetmesh::operator::{CgalMeshVolumeFromSurface, SurfaceToVolumeMesh};
 use tetmesh_support::{mesh_facts, sphere};
 
-fn run(
-    op: &str,
-    params: &[(&str, Value)],
-    out_name: &str,
-) -> Result<(PathBuf, PathBuf), OperatorError> {
+fn run(op: &str, params: &[(&str, Value)], out_name: &str) -> Result<(PathBuf, PathBuf), OperatorError> {
     let dir = tempfile::tempdir().unwrap().keep();
     let input = dir.join("sphere.vtp");
-    write_surface(
-        &input,
-        &sphere(5.0, [0.0; 3], 4).surface,
-        &WriteOptions::default(),
-    )
-    .unwrap();
+    write_surface(&input, &sphere(5.0, [0.0; 3], 4).surface, &WriteOptions::default()).unwrap();
     let inputs: BTreeMap<String, Value> = [("surfaceMesh".to_string(), Value::File(input))].into();
-    let params: BTreeMap<String, Value> = params
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.clone()))
-        .collect();
+    let params: BTreeMap<String, Value> = params.iter().map(|(k, v)| (k.to_string(), v.clone())).collect();
     let out = dir.join(out_name);
     let targets: BTreeMap<String, PathBuf> = [("mesh".to_string(), out.clone())].into();
     let reporter = SilentReporter;
@@ -62,8 +50,7 @@ fn cgal_params(facet_angle: f64) -> Vec<(&'static str, Value)> {
 
 #[test]
 fn cgal_operator_writes_legacy_vtk_with_materials() {
-    let (mesh_path, quality) =
-        run("CGALMeshVolumeFromSurface", &cgal_params(20.0), "mesh.vtk").unwrap();
+    let (mesh_path, quality) = run("CGALMeshVolumeFromSurface", &cgal_params(20.0), "mesh.vtk").unwrap();
     let bytes = std::fs::read(&mesh_path).unwrap();
     assert!(bytes.starts_with(b"# vtk DataFile"), "legacy VTK header");
     assert!(bytes.windows(6).any(|w| w == b"BINARY"));
@@ -95,22 +82,13 @@ fn cgal_operator_rejects_out_of_range_angle() {
 
 #[test]
 fn generic_operator_writes_vtu_by_extension() {
-    let (mesh_path, _) = run(
-        "SurfaceToVolumeMesh",
-        &[("targetEdgeLength", Value::Float(0.8))],
-        "ball.vtu",
-    )
-    .unwrap();
+    let (mesh_path, _) = run("SurfaceToVolumeMesh", &[("targetEdgeLength", Value::Float(0.8))], "ball.vtu").unwrap();
     let head = std::fs::read(&mesh_path).unwrap();
     assert!(head.starts_with(b"<?xml") || head.starts_with(b"<VTKFile"));
     let m = read_tet_mesh(&mesh_path).unwrap();
     let f = mesh_facts(&m);
     assert!(f.min_signed_volume > 0.0 && f.closed_oriented);
-    match run(
-        "SurfaceToVolumeMesh",
-        &[("targetEdgeLength", Value::Float(-1.0))],
-        "ball.vtu",
-    ) {
+    match run("SurfaceToVolumeMesh", &[("targetEdgeLength", Value::Float(-1.0))], "ball.vtu") {
         Err(OperatorError::Param { name, .. }) => assert_eq!(name, "targetEdgeLength"),
         other => panic!("expected a parameter error, got {other:?}"),
     }

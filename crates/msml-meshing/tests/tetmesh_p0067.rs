@@ -12,10 +12,8 @@ use msml_geom::TriSurface;
 use msml_meshing::tetmesh::{boundary_faces, mesh_volume, MeshingParams};
 use tetmesh_support::mesh_facts;
 
-const CGAL_MESH: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mitral/P0067/msml-reference/mvVolumeMesh3D_CGAL.vtk"
-);
+const CGAL_MESH: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/mitral/P0067/msml-reference/mvVolumeMesh3D_CGAL.vtk");
 
 fn cgal_boundary() -> TriSurface {
     let m = read_tet_mesh(Path::new(CGAL_MESH)).expect("shared CGAL mesh");
@@ -35,11 +33,7 @@ fn cgal_boundary() -> TriSurface {
             })
         })
         .collect();
-    TriSurface {
-        points,
-        triangles,
-        ..Default::default()
-    }
+    TriSurface { points, triangles, ..Default::default() }
 }
 
 #[test]
@@ -56,29 +50,13 @@ fn remesh_cgal_boundary_at_original_parameters() {
         assert!(f.min_signed_volume > 0.0);
         assert!(f.closed_oriented);
         let ratio = mesh.tets.len() as f64 / cgal_tets;
-        assert!(
-            (0.5..=3.0).contains(&ratio),
-            "{} tets = {ratio:.2} x CGAL",
-            mesh.tets.len()
-        );
-        assert!(
-            (f.volume - 1080.1).abs() / 1080.1 < 0.03,
-            "volume {}",
-            f.volume
-        );
+        assert!((0.5..=3.0).contains(&ratio), "{} tets = {ratio:.2} x CGAL", mesh.tets.len());
+        assert!((f.volume - 1080.1).abs() / 1080.1 < 0.03, "volume {}", f.volume);
         assert!((f.area - 4299.0).abs() / 4299.0 < 0.05, "area {}", f.area);
         // Half the marching-cubes voxel (0.14 mm) on top of facetDistance, as in the issue.
-        assert!(
-            r.hausdorff_to_input <= params.facet_distance + 0.07,
-            "Hausdorff {}",
-            r.hausdorff_to_input
-        );
+        assert!(r.hausdorff_to_input <= params.facet_distance + 0.07, "Hausdorff {}", r.hausdorff_to_input);
         assert_eq!(r.components, 1);
-        assert!(
-            r.min_dihedral_deg >= MIN_DIHEDRAL_DEG,
-            "min dihedral {}",
-            r.min_dihedral_deg
-        );
+        assert!(r.min_dihedral_deg >= MIN_DIHEDRAL_DEG, "min dihedral {}", r.min_dihedral_deg);
     }
 }
 

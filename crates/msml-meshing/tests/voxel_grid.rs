@@ -1,9 +1,7 @@
 //! Voxeliser: grid rule, VTK Gaussian kernel, sampling and the streamed writers (in-memory data).
 
 use msml_geom::{ArrayValues, TriSurface, P3};
-use msml_meshing::voxelize::{
-    mark_surface, voxelize, write_voxelized, GaussianKernel, VoxelGrid, VoxelizeParams,
-};
+use msml_meshing::voxelize::{mark_surface, voxelize, write_voxelized, GaussianKernel, VoxelGrid, VoxelizeParams};
 
 /// A flat square [0,a]² at z = 0 made of two triangles, plus a point lifting the bbox to height `hz`.
 fn square(a: f64, hz: f64) -> TriSurface {
@@ -55,22 +53,11 @@ fn isolated_marker_is_smoothed_with_per_pass_truncation() {
     let h = 0.1;
     // Put a tiny triangle exactly on lattice point (200, 200, 200) of the grid.
     let g = VoxelGrid::for_surface(&s).unwrap();
-    let c = P3::new(
-        g.origin[0] + 200.0 * h,
-        g.origin[1] + 200.0 * h,
-        g.origin[2] + 200.0 * h,
-    );
+    let c = P3::new(g.origin[0] + 200.0 * h, g.origin[1] + 200.0 * h, g.origin[2] + 200.0 * h);
     let base = s.points.len() as u32;
-    s.points.extend([
-        c,
-        c + nalgebra::Vector3::new(1e-3, 0.0, 0.0),
-        c + nalgebra::Vector3::new(0.0, 1e-3, 0.0),
-    ]);
+    s.points.extend([c, c + nalgebra::Vector3::new(1e-3, 0.0, 0.0), c + nalgebra::Vector3::new(0.0, 1e-3, 0.0)]);
     s.triangles = vec![[base, base + 1, base + 2]];
-    let p = VoxelizeParams {
-        accuracy_level: 8.0,
-        smoothing: 1.0,
-    };
+    let p = VoxelizeParams { accuracy_level: 8.0, smoothing: 1.0 };
     let (img, mv) = voxelize(&s, &p).unwrap();
     assert_eq!(mv.count(), 1);
     let v = match &img.scalars().unwrap().values {
@@ -90,20 +77,14 @@ fn isolated_marker_is_smoothed_with_per_pass_truncation() {
     // The crop origin sits on the original lattice.
     for a in 0..3 {
         let shift = (img.origin[a] - g.origin[a]) / h;
-        assert!(
-            (shift - shift.round()).abs() < 1e-9,
-            "axis {a}: shift {shift}"
-        );
+        assert!((shift - shift.round()).abs() < 1e-9, "axis {a}: shift {shift}");
     }
 }
 
 #[test]
 fn sampling_density_and_crop() {
     let s = square(10.0, 0.0);
-    let p = VoxelizeParams {
-        accuracy_level: 1.0,
-        smoothing: 2.0,
-    };
+    let p = VoxelizeParams { accuracy_level: 1.0, smoothing: 2.0 };
     let mv = mark_surface(&s, &p).unwrap();
     // First edges: 10, 10√2 and 10 (the third triangle is degenerate here but still counts, as in the original).
     let av = (20.0 + 10.0 * 2f64.sqrt()) / 3.0;
@@ -120,23 +101,9 @@ fn sampling_density_and_crop() {
 fn dense_sampling_covers_the_patch() {
     let s = square(10.0, 0.0);
     // δ = av_len/20 ≈ 0.57 mm: n ≈ 84 per triangle, sample step ≈ 0.12 mm > h = 0.033 mm: gaps.
-    let sparse = mark_surface(
-        &s,
-        &VoxelizeParams {
-            accuracy_level: 20.0,
-            smoothing: 0.0,
-        },
-    )
-    .unwrap();
+    let sparse = mark_surface(&s, &VoxelizeParams { accuracy_level: 20.0, smoothing: 0.0 }).unwrap();
     // accuracy 100: step ≈ 0.024 mm < h, so every lattice point of the 301×301 patch is hit.
-    let full = mark_surface(
-        &s,
-        &VoxelizeParams {
-            accuracy_level: 100.0,
-            smoothing: 0.0,
-        },
-    )
-    .unwrap();
+    let full = mark_surface(&s, &VoxelizeParams { accuracy_level: 100.0, smoothing: 0.0 }).unwrap();
     assert_eq!(full.count(), 301 * 301);
     assert!(sparse.count() < full.count() / 2);
 }
@@ -145,30 +112,14 @@ fn dense_sampling_covers_the_patch() {
 fn bad_parameters_are_errors() {
     let s = square(10.0, 0.0);
     for p in [
-        VoxelizeParams {
-            accuracy_level: 0.0,
-            smoothing: 1.0,
-        },
-        VoxelizeParams {
-            accuracy_level: f64::NAN,
-            smoothing: 1.0,
-        },
-        VoxelizeParams {
-            accuracy_level: 8.0,
-            smoothing: -1.0,
-        },
+        VoxelizeParams { accuracy_level: 0.0, smoothing: 1.0 },
+        VoxelizeParams { accuracy_level: f64::NAN, smoothing: 1.0 },
+        VoxelizeParams { accuracy_level: 8.0, smoothing: -1.0 },
     ] {
         let e = mark_surface(&s, &p).unwrap_err();
         assert_eq!(e.code(), "E402");
     }
-    let e = mark_surface(
-        &s,
-        &VoxelizeParams {
-            accuracy_level: 1e9,
-            smoothing: 1.0,
-        },
-    )
-    .unwrap_err();
+    let e = mark_surface(&s, &VoxelizeParams { accuracy_level: 1e9, smoothing: 1.0 }).unwrap_err();
     assert_eq!(e.code(), "E403");
     let e = mark_surface(&TriSurface::default(), &VoxelizeParams::default()).unwrap_err();
     assert_eq!(e.code(), "E401");
@@ -184,10 +135,7 @@ fn values_u32(img: &msml_geom::ImageData) -> Vec<u32> {
 #[test]
 fn streamed_legacy_file_equals_the_in_memory_image() {
     let s = square(5.0, 1.0);
-    let p = VoxelizeParams {
-        accuracy_level: 20.0,
-        smoothing: 1.0,
-    };
+    let p = VoxelizeParams { accuracy_level: 20.0, smoothing: 1.0 };
     let (img, _) = voxelize(&s, &p).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("img.vtk");
@@ -195,29 +143,17 @@ fn streamed_legacy_file_equals_the_in_memory_image() {
     assert_eq!(mv.dims, img.dims);
     let bytes = std::fs::read(&path).unwrap();
     let marker = b"LOOKUP_TABLE default\n";
-    let at = bytes
-        .windows(marker.len())
-        .position(|w| w == marker)
-        .unwrap()
-        + marker.len();
+    let at = bytes.windows(marker.len()).position(|w| w == marker).unwrap() + marker.len();
     let n = img.num_voxels();
-    let vals: Vec<u32> = bytes[at..at + 4 * n]
-        .chunks(4)
-        .map(|c| u32::from_be_bytes([c[0], c[1], c[2], c[3]]))
-        .collect();
+    let vals: Vec<u32> =
+        bytes[at..at + 4 * n].chunks(4).map(|c| u32::from_be_bytes([c[0], c[1], c[2], c[3]])).collect();
     let mem = values_u32(&img);
     assert_eq!(vals, mem);
     assert_eq!(stats.max, *mem.iter().max().unwrap());
     assert_eq!(stats.nonzero, mem.iter().filter(|&&v| v > 0).count() as u64);
-    assert_eq!(
-        stats.at_least_threshold,
-        mem.iter().filter(|&&v| v >= 90).count() as u64
-    );
+    assert_eq!(stats.at_least_threshold, mem.iter().filter(|&&v| v >= 90).count() as u64);
     let header = String::from_utf8_lossy(&bytes[..at]);
-    assert!(header.contains(&format!(
-        "DIMENSIONS {} {} {}",
-        img.dims[0], img.dims[1], img.dims[2]
-    )));
+    assert!(header.contains(&format!("DIMENSIONS {} {} {}", img.dims[0], img.dims[1], img.dims[2])));
 }
 
 #[test]
@@ -225,10 +161,7 @@ fn streamed_vti_decodes_to_the_in_memory_image() {
     use base64::Engine;
     use std::io::Read;
     let s = square(5.0, 1.0);
-    let p = VoxelizeParams {
-        accuracy_level: 20.0,
-        smoothing: 1.0,
-    };
+    let p = VoxelizeParams { accuracy_level: 20.0, smoothing: 1.0 };
     let (img, _) = voxelize(&s, &p).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("img.vti");
@@ -245,9 +178,8 @@ fn streamed_vti_decodes_to_the_in_memory_image() {
     let hlen = 8 * (3 + nblocks);
     let henc = hlen.div_ceil(3) * 4;
     let header = b64.decode(&payload[..henc]).unwrap();
-    let sizes: Vec<usize> = (0..nblocks)
-        .map(|b| u64::from_le_bytes(header[24 + 8 * b..32 + 8 * b].try_into().unwrap()) as usize)
-        .collect();
+    let sizes: Vec<usize> =
+        (0..nblocks).map(|b| u64::from_le_bytes(header[24 + 8 * b..32 + 8 * b].try_into().unwrap()) as usize).collect();
     let data = b64.decode(&payload[henc..]).unwrap();
     let mut raw = Vec::new();
     let mut off = 0;
@@ -256,10 +188,7 @@ fn streamed_vti_decodes_to_the_in_memory_image() {
         d.read_to_end(&mut raw).unwrap();
         off += sz;
     }
-    let vals: Vec<u32> = raw
-        .chunks(4)
-        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect();
+    let vals: Vec<u32> = raw.chunks(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
     assert_eq!(vals, values_u32(&img));
     assert!(text.contains(&format!(
         "WholeExtent=\"0 {} 0 {} 0 {}\"",
@@ -272,10 +201,7 @@ fn streamed_vti_decodes_to_the_in_memory_image() {
 #[test]
 fn written_image_is_identical_for_any_thread_count() {
     let s = square(6.0, 2.0);
-    let p = VoxelizeParams {
-        accuracy_level: 30.0,
-        smoothing: 2.0,
-    };
+    let p = VoxelizeParams { accuracy_level: 30.0, smoothing: 2.0 };
     let dir = tempfile::tempdir().unwrap();
     let mut files = Vec::new();
     for (n, ext) in [(1, "vti"), (2, "vti"), (1, "vtk"), (2, "vtk")] {

@@ -28,12 +28,7 @@ pub fn geometry_info(ring_points: &[P3]) -> Option<GeometryInfo> {
 impl GeometryInfo {
     /// `[x, y, z, r]`, the `geometry` output.
     pub fn as_list(&self) -> Vec<f64> {
-        vec![
-            self.mid_pt_top.x,
-            self.mid_pt_top.y,
-            self.mid_pt_top.z,
-            self.annulus_radius,
-        ]
+        vec![self.mid_pt_top.x, self.mid_pt_top.y, self.mid_pt_top.z, self.annulus_radius]
     }
     /// The `mvGeometryInfo.txt` text: `midPtTop:(x,y,z);\nannulusRadius:r`, 12 significant digits, no trailing
     /// newline (the original printed Python 2 `str(float)`).
@@ -52,11 +47,7 @@ impl GeometryInfo {
 /// removed), which is what Python 2's `str(float)` printed with 12 digits.
 pub fn format_g(x: f64, digits: usize) -> String {
     if x == 0.0 {
-        return if x.is_sign_negative() {
-            "-0".into()
-        } else {
-            "0".into()
-        };
+        return if x.is_sign_negative() { "-0".into() } else { "0".into() };
     }
     if !x.is_finite() {
         return if x.is_nan() {
@@ -203,11 +194,7 @@ pub fn leaflet_metrics(
     for (t, &c) in triangles.iter().zip(&comp) {
         let a = mesh::area_vector(points, t).norm();
         let v = vote(t);
-        let anterior = if v != 0 {
-            v > 0
-        } else {
-            comp_vote[c as usize] > 0
-        };
+        let anterior = if v != 0 { v > 0 } else { comp_vote[c as usize] > 0 };
         if anterior {
             m.anterior_area += a;
         } else {
@@ -217,20 +204,14 @@ pub fn leaflet_metrics(
     // Slab plane: contains the axis and the 4→12 direction.
     let ap = lm[12] - lm[4];
     let pn = ap.cross(axis);
-    let pn = if pn.norm() > 0.0 {
-        pn.normalize()
-    } else {
-        V3::x()
-    };
+    let pn = if pn.norm() > 0.0 { pn.normalize() } else { V3::x() };
     for (i, p) in points.iter().enumerate() {
         if ((p - lm[4]).dot(&pn)).abs() > LENGTH_SLAB {
             continue;
         }
         match ids[i] {
             landmarks::ANTERIOR => m.anterior_length = m.anterior_length.max((p - lm[4]).norm()),
-            landmarks::POSTERIOR => {
-                m.posterior_length = m.posterior_length.max((p - lm[12]).norm())
-            }
+            landmarks::POSTERIOR => m.posterior_length = m.posterior_length.max((p - lm[12]).norm()),
             _ => {}
         }
     }

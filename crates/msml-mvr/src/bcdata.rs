@@ -4,9 +4,7 @@
 use msml_geom::{P3, V3};
 
 fn triplets<'a>(it: impl Iterator<Item = [f64; 3]> + 'a) -> String {
-    it.map(|v| format!("{:.15},{:.15},{:.15}", v[0], v[1], v[2]))
-        .collect::<Vec<_>>()
-        .join(";")
+    it.map(|v| format!("{:.15},{:.15},{:.15}", v[0], v[1], v[2])).collect::<Vec<_>>().join(";")
 }
 
 /// Render a BC data file. Every block is written (count 0 and empty text for absent ones), as the evolved
@@ -40,17 +38,10 @@ pub fn read_triplets(xml: &str, tag: &str) -> Option<Vec<[f64; 3]>> {
     let close = format!("</{tag}>");
     let start = xml.find(&open)? + open.len();
     let end = start + xml[start..].find(&close)?;
-    let body: String = xml[start..end]
-        .chars()
-        .filter(|c| !c.is_whitespace())
-        .collect();
+    let body: String = xml[start..end].chars().filter(|c| !c.is_whitespace()).collect();
     let mut out = Vec::new();
     for t in body.split(';').filter(|t| !t.is_empty()) {
-        let v: Vec<f64> = t
-            .split(',')
-            .map(|x| x.parse::<f64>())
-            .collect::<Result<_, _>>()
-            .ok()?;
+        let v: Vec<f64> = t.split(',').map(|x| x.parse::<f64>()).collect::<Result<_, _>>().ok()?;
         if v.len() != 3 {
             return None;
         }
@@ -69,14 +60,12 @@ mod tests {
         let d = [V3::new(0.1, 0.2, 0.3), V3::new(-1.0, 0.0, 2.0)];
         let s = bc_data_xml((&p, &d), (&[], &[]));
         assert!(s.contains("<NumberOfDisplacedDirichletPoints>2<"));
-        assert!(s.contains("1.500000000000000,-2.000000000000000,3.250000000000000;0.000000000000000,0.000000100000000"));
+        assert!(
+            s.contains("1.500000000000000,-2.000000000000000,3.250000000000000;0.000000000000000,0.000000100000000")
+        );
         for tag in ["dDPoints", "dDisplacements"] {
-            let body = &s[s.find(&format!("<{tag}>")).unwrap() + tag.len() + 2
-                ..s.find(&format!("</{tag}>")).unwrap()];
-            assert!(
-                !body.contains('e') && !body.contains('E'),
-                "fixed notation only: {body}"
-            );
+            let body = &s[s.find(&format!("<{tag}>")).unwrap() + tag.len() + 2..s.find(&format!("</{tag}>")).unwrap()];
+            assert!(!body.contains('e') && !body.contains('E'), "fixed notation only: {body}");
         }
         let back = read_triplets(&s, "dDPoints").unwrap();
         assert_eq!(back.len(), 2);

@@ -96,16 +96,10 @@ pub fn chordae_bcs(
 ) -> Result<ChordaeBcs, MvrError> {
     let (seg_points, seg_ids) = (&seg.points[..], &seg.ids[..]);
     if opts.k == 0 {
-        return Err(MvrError::Parameter {
-            name: "k".into(),
-            message: "must be at least 1".into(),
-        });
+        return Err(MvrError::Parameter { name: "k".into(), message: "must be at least 1".into() });
     }
     if !(opts.tip_factor.is_finite() && opts.delta_z.is_finite()) {
-        return Err(MvrError::Parameter {
-            name: "deltaZ/tipFactor".into(),
-            message: "must be finite".into(),
-        });
+        return Err(MvrError::Parameter { name: "deltaZ/tipFactor".into(), message: "must be finite".into() });
     }
     if !(opts.annulus_clearance >= 0.0 && opts.annulus_clearance.is_finite()) {
         return Err(MvrError::Parameter {
@@ -114,15 +108,10 @@ pub fn chordae_bcs(
         });
     }
     let near_annulus: Vec<bool> = if opts.annulus_clearance > 0.0 {
-        let ann: Vec<u32> = (0..seg_ids.len() as u32)
-            .filter(|&i| (0..=16).contains(&seg_ids[i as usize]))
-            .collect();
+        let ann: Vec<u32> = (0..seg_ids.len() as u32).filter(|&i| (0..=16).contains(&seg_ids[i as usize])).collect();
         let tree = PointTree::with_subset(seg_points, ann);
         let r2 = opts.annulus_clearance * opts.annulus_clearance;
-        points
-            .iter()
-            .map(|p| tree.nearest(p).is_some_and(|(_, d2)| d2 < r2))
-            .collect()
+        points.iter().map(|p| tree.nearest(p).is_some_and(|(_, d2)| d2 < r2)).collect()
     } else {
         vec![false; points.len()]
     };
@@ -139,36 +128,25 @@ pub fn chordae_bcs(
     let rim: Vec<usize> = (0..b.facets.len())
         .filter(|&i| {
             let f = &b.facets[i];
-            !upper[i]
-                && f.iter().any(|&v| touches_upper[v as usize])
-                && !f.iter().any(|&v| near_annulus[v as usize])
+            !upper[i] && f.iter().any(|&v| touches_upper[v as usize]) && !f.iter().any(|&v| near_annulus[v as usize])
         })
         .collect();
     if rim.is_empty() {
-        return Err(MvrError::RimTooSmall {
-            found: 0,
-            k: opts.k,
-        });
+        return Err(MvrError::RimTooSmall { found: 0, k: opts.k });
     }
     // Seed: exact argmin of vertex z over C′ (lower facet index wins ties).
     let mut seed = 0usize; // index into rim
     let mut zmin = f64::INFINITY;
     for (ri, &fi) in rim.iter().enumerate() {
-        let z = b.facets[fi]
-            .iter()
-            .map(|&v| points[v as usize].z)
-            .fold(f64::INFINITY, f64::min);
+        let z = b.facets[fi].iter().map(|&v| points[v as usize].z).fold(f64::INFINITY, f64::min);
         if z < zmin {
             zmin = z;
             seed = ri;
         }
     }
     // Vertex → rim facets (CSR), then a flood fill over shared vertices.
-    let mut pairs: Vec<(u32, u32)> = rim
-        .iter()
-        .enumerate()
-        .flat_map(|(ri, &fi)| b.facets[fi].map(|v| (v, ri as u32)))
-        .collect();
+    let mut pairs: Vec<(u32, u32)> =
+        rim.iter().enumerate().flat_map(|(ri, &fi)| b.facets[fi].map(|v| (v, ri as u32))).collect();
     pairs.sort_unstable();
     let mut start = vec![0usize; n + 1];
     for &(v, _) in &pairs {
@@ -190,20 +168,12 @@ pub fn chordae_bcs(
             }
         }
     }
-    let mut verts: Vec<u32> = rim
-        .iter()
-        .zip(&in_c)
-        .filter(|(_, &c)| c)
-        .flat_map(|(&fi, _)| b.facets[fi])
-        .collect();
+    let mut verts: Vec<u32> = rim.iter().zip(&in_c).filter(|(_, &c)| c).flat_map(|(&fi, _)| b.facets[fi]).collect();
     verts.sort_unstable();
     verts.dedup();
     let rim_component_facets = in_c.iter().filter(|&&c| c).count();
     if verts.len() < opts.k {
-        return Err(MvrError::RimTooSmall {
-            found: verts.len(),
-            k: opts.k,
-        });
+        return Err(MvrError::RimTooSmall { found: verts.len(), k: opts.k });
     }
     // Farthest-first traversal from the seed facet's first vertex; the first index wins ties.
     let first = b.facets[rim[seed]][0];
@@ -235,18 +205,11 @@ pub fn chordae_bcs(
     // query is ambiguous at the commissures, where the unwelded leaflets have coincident points).
     let anterior: Vec<bool> = att.iter().map(|p| seg.leaflet_at(p) == ANTERIOR).collect();
     let mean = |sel: bool| -> Option<P3> {
-        let v: Vec<&P3> = att
-            .iter()
-            .zip(&anterior)
-            .filter(|(_, &a)| a == sel)
-            .map(|(p, _)| p)
-            .collect();
+        let v: Vec<&P3> = att.iter().zip(&anterior).filter(|(_, &a)| a == sel).map(|(p, _)| p).collect();
         if v.is_empty() {
             None
         } else {
-            Some(P3::from(
-                v.iter().fold(V3::zeros(), |s, p| s + p.coords) / v.len() as f64,
-            ))
+            Some(P3::from(v.iter().fold(V3::zeros(), |s, p| s + p.coords) / v.len() as f64))
         }
     };
     let tips = match (mean(true), mean(false)) {
@@ -259,24 +222,15 @@ pub fn chordae_bcs(
         _ => None,
     };
     let (lo, hi) = mesh::bounding_box(points).expect("mesh has points");
-    let q = P3::new(
-        0.5 * (lo.x + hi.x),
-        0.5 * (lo.y + hi.y),
-        lo.z - opts.delta_z,
-    );
+    let q = P3::new(0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y), lo.z - opts.delta_z);
     let forces = match opts.direction {
         DirectionModel::SinglePoint => att.iter().map(|x| q - x).collect(),
         DirectionModel::PmTips => {
             let (ta, tp) = tips.ok_or_else(|| MvrError::Degenerate {
                 input: "volumeMesh".into(),
-                message:
-                    "all chordae attachment points lie on one leaflet; the pm-tips model needs both"
-                        .into(),
+                message: "all chordae attachment points lie on one leaflet; the pm-tips model needs both".into(),
             })?;
-            att.iter()
-                .zip(&anterior)
-                .map(|(x, &a)| if a { ta - x } else { tp - x })
-                .collect()
+            att.iter().zip(&anterior).map(|(x, &a)| if a { ta - x } else { tp - x }).collect()
         }
     };
     Ok(ChordaeBcs {

@@ -77,30 +77,20 @@ pub struct Segmentation {
 
 impl Segmentation {
     /// Validate and prepare `s` (named `input` in errors).
-    pub fn new(
-        input: &str,
-        s: &TriSurface,
-        orientation: NormalOrientation,
-    ) -> Result<Self, MvrError> {
+    pub fn new(input: &str, s: &TriSurface, orientation: NormalOrientation) -> Result<Self, MvrError> {
         mesh::check_surface(input, s)?;
         let ids = landmarks::vertex_ids(input, s)?;
         for label in [ANTERIOR, POSTERIOR] {
             if !ids.contains(&label) {
-                return Err(MvrError::MissingLeafletLabel {
-                    input: input.into(),
-                    label: label as u32,
-                });
+                return Err(MvrError::MissingLeafletLabel { input: input.into(), label: label as u32 });
             }
         }
         let landmarks = landmarks::collect_landmarks(input, &s.points, &ids)?;
         let (_, axis) = landmarks::atrial_axis(&landmarks.points);
         // Consistent winding per edge-connected component first (VTK's normal filter with consistency on did
         // this in the original), then the explicit atrial orientation per component.
-        let mut oriented = TriSurface {
-            points: s.points.clone(),
-            triangles: s.triangles.clone(),
-            ..Default::default()
-        };
+        let mut oriented =
+            TriSurface { points: s.points.clone(), triangles: s.triangles.clone(), ..Default::default() };
         let report = msml_geom::query::orient_consistently(&mut oriented);
         let component = report.component.clone();
         let n_comp = report.num_components();
@@ -112,10 +102,7 @@ impl Segmentation {
             .iter()
             .map(|m| {
                 let mean = if m.norm() > 0.0 { m.normalize() } else { *m };
-                (
-                    mean,
-                    orientation == NormalOrientation::Atrial && mean.dot(&axis) < 0.0,
-                )
+                (mean, orientation == NormalOrientation::Atrial && mean.dot(&axis) < 0.0)
             })
             .collect();
         let normals = oriented
@@ -132,9 +119,8 @@ impl Segmentation {
             })
             .collect();
         let rewound = report.flipped.len();
-        let labelled: Vec<u32> = (0..ids.len() as u32)
-            .filter(|&i| matches!(ids[i as usize], ANTERIOR | POSTERIOR))
-            .collect();
+        let labelled: Vec<u32> =
+            (0..ids.len() as u32).filter(|&i| matches!(ids[i as usize], ANTERIOR | POSTERIOR)).collect();
         Ok(Segmentation {
             locator: TriangleLocator::new(&s.points, &s.triangles),
             leaflet_points: PointTree::with_subset(&s.points, labelled),
@@ -164,10 +150,7 @@ impl Segmentation {
     /// The leaflet label (17/18) of the labelled point of S′ nearest to `v`. This is exactly the first labelled
     /// point the original's growing k-nearest search meets, found directly, so it always terminates.
     pub fn nearest_leaflet_label(&self, v: &P3) -> i64 {
-        let (i, _) = self
-            .leaflet_points
-            .nearest(v)
-            .expect("labels checked in new()");
+        let (i, _) = self.leaflet_points.nearest(v).expect("labels checked in new()");
         self.ids[i as usize]
     }
 
@@ -200,39 +183,25 @@ impl Segmentation {
 }
 
 /// Upper (true) or lower (false) side of every facet of S (`facets` index into `points`).
-pub fn classify_sides(
-    seg: &Segmentation,
-    points: &[P3],
-    facets: &[[u32; 3]],
-    alg: SideAlgorithm,
-) -> Vec<bool> {
+pub fn classify_sides(seg: &Segmentation, points: &[P3], facets: &[[u32; 3]], alg: SideAlgorithm) -> Vec<bool> {
     match alg {
         SideAlgorithm::HalfSpaces => {
             // One vote per vertex, computed once per vertex (a facet's indicator is the sum of its vertices' votes).
             let mut used: Vec<u32> = facets.iter().flatten().copied().collect();
             used.sort_unstable();
             used.dedup();
-            let votes: Vec<i32> = used
-                .par_iter()
-                .map(|&v| seg.half_space_vote(&points[v as usize]))
-                .collect();
+            let votes: Vec<i32> = used.par_iter().map(|&v| seg.half_space_vote(&points[v as usize])).collect();
             let mut vote_of = vec![0i32; points.len()];
             for (&v, &s) in used.iter().zip(&votes) {
                 vote_of[v as usize] = s;
             }
-            facets
-                .iter()
-                .map(|f| f.iter().map(|&v| vote_of[v as usize]).sum::<i32>() > 0)
-                .collect()
+            facets.iter().map(|f| f.iter().map(|&v| vote_of[v as usize]).sum::<i32>() > 0).collect()
         }
         SideAlgorithm::Normals => facets
             .par_iter()
             .map(|f| {
                 let n = mesh::triangle_normal(points, f);
-                let c = seg
-                    .locator
-                    .closest(&points[f[0] as usize])
-                    .expect("segmentation has triangles");
+                let c = seg.locator.closest(&points[f[0] as usize]).expect("segmentation has triangles");
                 n.dot(&seg.normals[c.triangle as usize]) > 0.0
             })
             .collect(),
@@ -246,13 +215,7 @@ pub fn classify_leaflets(seg: &Segmentation, points: &[P3], facets: &[[u32; 3]])
         .par_iter()
         .map(|f| {
             f.iter()
-                .map(|&v| {
-                    if seg.nearest_leaflet_label(&points[v as usize]) == ANTERIOR {
-                        1
-                    } else {
-                        -1
-                    }
-                })
+                .map(|&v| if seg.nearest_leaflet_label(&points[v as usize]) == ANTERIOR { 1 } else { -1 })
                 .sum::<i32>()
                 > 0
         })
@@ -260,19 +223,9 @@ pub fn classify_leaflets(seg: &Segmentation, points: &[P3], facets: &[[u32; 3]])
 }
 
 /// Facet material IDs: lower 20, upper anterior 17, upper posterior 18.
-pub fn facet_materials(
-    seg: &Segmentation,
-    points: &[P3],
-    facets: &[[u32; 3]],
-    alg: SideAlgorithm,
-) -> Vec<i64> {
+pub fn facet_materials(seg: &Segmentation, points: &[P3], facets: &[[u32; 3]], alg: SideAlgorithm) -> Vec<i64> {
     let upper = classify_sides(seg, points, facets, alg);
-    let upper_facets: Vec<[u32; 3]> = facets
-        .iter()
-        .zip(&upper)
-        .filter(|(_, &u)| u)
-        .map(|(f, _)| *f)
-        .collect();
+    let upper_facets: Vec<[u32; 3]> = facets.iter().zip(&upper).filter(|(_, &u)| u).map(|(f, _)| *f).collect();
     let anterior = classify_leaflets(seg, points, &upper_facets);
     let mut a = anterior.into_iter();
     upper

@@ -43,11 +43,7 @@ pub struct DirichletOptions {
 
 impl Default for DirichletOptions {
     fn default() -> Self {
-        DirichletOptions {
-            max_displacement: 30.0,
-            reverse_ring: false,
-            midpoints: MidpointMode::Compatible,
-        }
+        DirichletOptions { max_displacement: 30.0, reverse_ring: false, midpoints: MidpointMode::Compatible }
     }
 }
 
@@ -86,10 +82,7 @@ pub fn ring_dirichlet_bcs(
         });
     }
     if boundary_vertices.is_empty() {
-        return Err(MvrError::Degenerate {
-            input: "volumeMesh".into(),
-            message: "has no boundary vertices".into(),
-        });
+        return Err(MvrError::Degenerate { input: "volumeMesh".into(), message: "has no boundary vertices".into() });
     }
     let mut warnings = valve.warnings.clone();
     warnings.extend(ring.warnings.iter().cloned());
@@ -100,20 +93,16 @@ pub fn ring_dirichlet_bcs(
     let mut ring_pts = ring.points;
     if va * ra <= 0.0 {
         if !opts.reverse_ring {
-            return Err(MvrError::OrientationMismatch {
-                valve: va,
-                ring: ra,
-            });
+            return Err(MvrError::OrientationMismatch { valve: va, ring: ra });
         }
         ring_pts = std::array::from_fn(|k| ring.points[(N_LANDMARKS - k) % N_LANDMARKS]);
-        warnings.push(format!("ring landmarks run opposite to the valve's (vector areas {va:.1} vs {ra:.1} mm²); reversed as requested"));
+        warnings.push(format!(
+            "ring landmarks run opposite to the valve's (vector areas {va:.1} vs {ra:.1} mm²); reversed as requested"
+        ));
     }
     for (k, p) in ring_pts.iter().enumerate() {
         if p.coords.norm() < 1e-9 {
-            return Err(MvrError::TargetAtOrigin {
-                index: 2 * k,
-                what: format!("ring landmark {k}"),
-            });
+            return Err(MvrError::TargetAtOrigin { index: 2 * k, what: format!("ring landmark {k}") });
         }
     }
     let tree = PointTree::with_subset(mesh_points, boundary_vertices.to_vec());
@@ -139,9 +128,7 @@ pub fn ring_dirichlet_bcs(
     }
     // Extra points on long segments: squared length exceeds the mean squared length by more than 75 %.
     let m = vp.len();
-    let d2: Vec<f64> = (0..m)
-        .map(|i| (vp[(i + 1) % m] - vp[i]).norm_squared())
-        .collect();
+    let d2: Vec<f64> = (0..m).map(|i| (vp[(i + 1) % m] - vp[i]).norm_squared()).collect();
     let mean = d2.iter().sum::<f64>() / m as f64;
     for i in 0..m {
         if d2[i] - mean > 0.75 * mean {
@@ -188,22 +175,9 @@ pub fn ring_dirichlet_bcs(
         if nodes[a] == nodes[b] {
             let delta = (disp[a] - disp[b]).norm();
             if delta > 1e-9 {
-                return Err(MvrError::ConflictingNodeConstraint {
-                    first: a,
-                    second: b,
-                    node: nodes[a],
-                    delta,
-                });
+                return Err(MvrError::ConflictingNodeConstraint { first: a, second: b, node: nodes[a], delta });
             }
         }
     }
-    Ok(DirichletBcs {
-        points: vp,
-        displacements: disp,
-        roles,
-        nodes,
-        node_distances,
-        snap_distances: snap,
-        warnings,
-    })
+    Ok(DirichletBcs { points: vp, displacements: disp, roles, nodes, node_distances, snap_distances: snap, warnings })
 }

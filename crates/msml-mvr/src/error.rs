@@ -16,13 +16,7 @@ pub enum MvrError {
     MissingLeafletLabel { input: String, label: u32 },
     /// A point coordinate is NaN or infinite.
     #[error("E504: {input}: point {index} has a non-finite coordinate ({x}, {y}, {z})")]
-    NonFinitePoint {
-        input: String,
-        index: usize,
-        x: f64,
-        y: f64,
-        z: f64,
-    },
+    NonFinitePoint { input: String, index: usize, x: f64, y: f64, z: f64 },
     /// Valve and ring landmarks run in opposite directions (docs §1 vector-area test).
     #[error("E505: landmark orientation mismatch: valve vector area · axis = {valve:.3} mm², ring = {ring:.3} mm²; the ring runs the other way (set `reverseRing` to accept a reversed ring)")]
     OrientationMismatch { valve: f64, ring: f64 },
@@ -31,12 +25,7 @@ pub enum MvrError {
     TargetAtOrigin { index: usize, what: String },
     /// A displacement exceeds the plausibility bound.
     #[error("E507: Dirichlet point {index} ({what}): |d| = {magnitude:.3} mm exceeds the bound {bound} mm")]
-    DisplacementTooLarge {
-        index: usize,
-        what: String,
-        magnitude: f64,
-        bound: f64,
-    },
+    DisplacementTooLarge { index: usize, what: String, magnitude: f64, bound: f64 },
     /// An input mesh is empty or degenerate.
     #[error("E508: {input}: {message}")]
     Degenerate { input: String, message: String },
@@ -45,25 +34,13 @@ pub enum MvrError {
     RimTooSmall { found: usize, k: usize },
     /// Two Dirichlet points constrain the same mesh node with different displacements.
     #[error("E510: Dirichlet points {first} and {second} both map to mesh node {node} with different displacements (|Δd| = {delta:.4} mm)")]
-    ConflictingNodeConstraint {
-        first: usize,
-        second: usize,
-        node: u32,
-        delta: f64,
-    },
+    ConflictingNodeConstraint { first: usize, second: usize, node: u32, delta: f64 },
     /// A parameter is out of range.
     #[error("E511: parameter `{name}`: {message}")]
     Parameter { name: String, message: String },
     /// A cell refers to a point that does not exist.
-    #[error(
-        "E512: {input}: cell {cell} refers to point {point}, but there are only {count} points"
-    )]
-    BadIndex {
-        input: String,
-        cell: usize,
-        point: u32,
-        count: usize,
-    },
+    #[error("E512: {input}: cell {cell} refers to point {point}, but there are only {count} points")]
+    BadIndex { input: String, cell: usize, point: u32, count: usize },
 }
 
 impl MvrError {
@@ -91,11 +68,7 @@ impl From<MvrError> for OperatorError {
         let code = e.code();
         let full = e.to_string();
         // The Display text starts with the code; OperatorError::Domain prints it again.
-        let message = full
-            .strip_prefix(code)
-            .and_then(|s| s.strip_prefix(": "))
-            .unwrap_or(&full)
-            .to_string();
+        let message = full.strip_prefix(code).and_then(|s| s.strip_prefix(": ")).unwrap_or(&full).to_string();
         OperatorError::Domain { code, message }
     }
 }
@@ -116,8 +89,5 @@ pub fn landmark_name(id: u32) -> &'static str {
 }
 
 fn describe_landmarks(ids: &[u32]) -> String {
-    ids.iter()
-        .map(|&i| format!("{i} ({})", landmark_name(i)))
-        .collect::<Vec<_>>()
-        .join(", ")
+    ids.iter().map(|&i| format!("{i} ({})", landmark_name(i))).collect::<Vec<_>>().join(", ")
 }

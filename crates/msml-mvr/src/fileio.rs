@@ -15,8 +15,7 @@ pub fn read_surface(port: &str, path: &Path) -> Result<TriSurface, OperatorError
 /// Read a tetrahedral mesh (`.vtk`, `.vtu`, `.inp`) for input `port`; non-tet cells (e.g. the facets of a `.inp`)
 /// are dropped.
 pub fn read_tet_mesh(port: &str, path: &Path) -> Result<TetMesh, OperatorError> {
-    io::read_tet_mesh_lenient(path)
-        .map_err(|e| OperatorError::file(path, format!("input `{port}`: {e}")))
+    io::read_tet_mesh_lenient(path).map_err(|e| OperatorError::file(path, format!("input `{port}`: {e}")))
 }
 
 /// Write a polydata file (format by extension) with the default write options.

@@ -10,22 +10,11 @@ use crate::analytics::format_g;
 use crate::classify::MAT_TET;
 
 /// Render the `.inp` text.
-pub fn labelled_mesh_inp(
-    points: &[P3],
-    facets: &[[u32; 3]],
-    facet_materials: &[i64],
-    tets: &[[u32; 4]],
-) -> String {
+pub fn labelled_mesh_inp(points: &[P3], facets: &[[u32; 3]], facet_materials: &[i64], tets: &[[u32; 4]]) -> String {
     let mut s = String::with_capacity(points.len() * 48 + (facets.len() + tets.len()) * 32);
     let _ = writeln!(s, "{} {} 0 0 0", points.len(), facets.len() + tets.len());
     for (i, p) in points.iter().enumerate() {
-        let _ = writeln!(
-            s,
-            "{i} {} {} {}",
-            format_g(p.x, 12),
-            format_g(p.y, 12),
-            format_g(p.z, 12)
-        );
+        let _ = writeln!(s, "{i} {} {} {}", format_g(p.x, 12), format_g(p.y, 12), format_g(p.z, 12));
     }
     for (i, (f, m)) in facets.iter().zip(facet_materials).enumerate() {
         let _ = writeln!(s, "{i} {m} tri {} {} {}", f[0], f[1], f[2]);
@@ -49,41 +38,27 @@ pub struct InpMesh {
 
 /// Parse a UCD `.inp` with `tri` and `tet` cells (other cell types are skipped). Errors name the line.
 pub fn parse_inp(text: &str) -> Result<InpMesh, String> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim_start().starts_with('#') && !l.trim().is_empty());
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim_start().starts_with('#') && !l.trim().is_empty());
     let (hl, header) = lines.next().ok_or("empty file")?;
     let h: Vec<usize> = header
         .split_whitespace()
-        .map(|x| {
-            x.parse()
-                .map_err(|_| format!("line {}: bad header", hl + 1))
-        })
+        .map(|x| x.parse().map_err(|_| format!("line {}: bad header", hl + 1)))
         .collect::<Result<_, _>>()?;
     if h.len() < 2 {
-        return Err(format!(
-            "line {}: header needs node and cell counts",
-            hl + 1
-        ));
+        return Err(format!("line {}: header needs node and cell counts", hl + 1));
     }
     let (nn, nc) = (h[0], h[1]);
     let mut m = InpMesh::default();
     let mut ids: Vec<(i64, u32)> = Vec::with_capacity(nn);
     for k in 0..nn {
-        let (ln, l) = lines
-            .next()
-            .ok_or(format!("expected {nn} nodes, file ends after {k}"))?;
+        let (ln, l) = lines.next().ok_or(format!("expected {nn} nodes, file ends after {k}"))?;
         let f: Vec<&str> = l.split_whitespace().collect();
         let bad = || format!("line {}: bad node record", ln + 1);
         if f.len() < 4 {
             return Err(bad());
         }
         let id: i64 = f[0].parse().map_err(|_| bad())?;
-        let c: Vec<f64> = f[1..4]
-            .iter()
-            .map(|x| x.parse().map_err(|_| bad()))
-            .collect::<Result<_, _>>()?;
+        let c: Vec<f64> = f[1..4].iter().map(|x| x.parse().map_err(|_| bad())).collect::<Result<_, _>>()?;
         ids.push((id, k as u32));
         m.points.push(P3::new(c[0], c[1], c[2]));
     }
@@ -94,30 +69,21 @@ pub fn parse_inp(text: &str) -> Result<InpMesh, String> {
             .map_err(|_| format!("line {}: unknown node id {id}", ln + 1))
     };
     for k in 0..nc {
-        let (ln, l) = lines
-            .next()
-            .ok_or(format!("expected {nc} cells, file ends after {k}"))?;
+        let (ln, l) = lines.next().ok_or(format!("expected {nc} cells, file ends after {k}"))?;
         let f: Vec<&str> = l.split_whitespace().collect();
         let bad = || format!("line {}: bad cell record", ln + 1);
         if f.len() < 3 {
             return Err(bad());
         }
         let mat: i64 = f[1].parse().map_err(|_| bad())?;
-        let nodes: Vec<i64> = f[3..]
-            .iter()
-            .map(|x| x.parse().map_err(|_| bad()))
-            .collect::<Result<_, _>>()?;
+        let nodes: Vec<i64> = f[3..].iter().map(|x| x.parse().map_err(|_| bad())).collect::<Result<_, _>>()?;
         match f[2] {
-            "tri" if nodes.len() == 3 => m.triangles.push((
-                [map(nodes[0], ln)?, map(nodes[1], ln)?, map(nodes[2], ln)?],
-                mat,
-            )),
-            "tet" if nodes.len() == 4 => m.tets.push([
-                map(nodes[0], ln)?,
-                map(nodes[1], ln)?,
-                map(nodes[2], ln)?,
-                map(nodes[3], ln)?,
-            ]),
+            "tri" if nodes.len() == 3 => {
+                m.triangles.push(([map(nodes[0], ln)?, map(nodes[1], ln)?, map(nodes[2], ln)?], mat))
+            }
+            "tet" if nodes.len() == 4 => {
+                m.tets.push([map(nodes[0], ln)?, map(nodes[1], ln)?, map(nodes[2], ln)?, map(nodes[3], ln)?])
+            }
             "tri" | "tet" => return Err(bad()),
             _ => {}
         }

@@ -18,13 +18,10 @@ pub const POSTERIOR: i64 = 18;
 
 /// The `VertexIDs` array of `s` as integers, validated (present, one component, one value per point, integer type).
 pub fn vertex_ids(input: &str, s: &TriSurface) -> Result<Vec<i64>, MvrError> {
-    let a = s
-        .point_data
-        .get(VERTEX_IDS)
-        .ok_or_else(|| MvrError::VertexIds {
-            input: input.into(),
-            message: format!("no `{VERTEX_IDS}` point array (the landmark annotation is required)"),
-        })?;
+    let a = s.point_data.get(VERTEX_IDS).ok_or_else(|| MvrError::VertexIds {
+        input: input.into(),
+        message: format!("no `{VERTEX_IDS}` point array (the landmark annotation is required)"),
+    })?;
     if a.components != 1 || a.values.len() != s.points.len() {
         return Err(MvrError::VertexIds {
             input: input.into(),
@@ -39,11 +36,7 @@ pub fn vertex_ids(input: &str, s: &TriSurface) -> Result<Vec<i64>, MvrError> {
     match &a.values {
         ArrayValues::Float32(_) | ArrayValues::Float64(_) => {
             let v = a.values.to_f64_vec();
-            if let Some((i, x)) = v
-                .iter()
-                .enumerate()
-                .find(|(_, x)| x.fract() != 0.0 || !x.is_finite())
-            {
+            if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| x.fract() != 0.0 || !x.is_finite()) {
                 return Err(MvrError::VertexIds {
                     input: input.into(),
                     message: format!("`{VERTEX_IDS}` value {x} at point {i} is not an integer"),
@@ -71,11 +64,7 @@ const SAME_POINT: f64 = 1e-6;
 
 /// Collect landmarks 0–15 from `points`/`ids`. The last occurrence wins (compatibility); differing duplicates
 /// produce a warning; any missing ID is an error listing all missing IDs with their anatomical names.
-pub fn collect_landmarks(
-    input: &str,
-    points: &[P3],
-    ids: &[i64],
-) -> Result<AnnulusLandmarks, MvrError> {
+pub fn collect_landmarks(input: &str, points: &[P3], ids: &[i64]) -> Result<AnnulusLandmarks, MvrError> {
     let mut found: [Option<usize>; N_LANDMARKS] = [None; N_LANDMARKS];
     let mut warnings = Vec::new();
     for (i, &id) in ids.iter().enumerate() {
@@ -92,22 +81,13 @@ pub fn collect_landmarks(
             found[k] = Some(i);
         }
     }
-    let missing: Vec<u32> = (0..N_LANDMARKS as u32)
-        .filter(|&k| found[k as usize].is_none())
-        .collect();
+    let missing: Vec<u32> = (0..N_LANDMARKS as u32).filter(|&k| found[k as usize].is_none()).collect();
     if !missing.is_empty() {
-        return Err(MvrError::MissingLandmarks {
-            input: input.into(),
-            missing,
-        });
+        return Err(MvrError::MissingLandmarks { input: input.into(), missing });
     }
     let source_index: [usize; N_LANDMARKS] = std::array::from_fn(|k| found[k].unwrap_or(0));
     let pts: [P3; N_LANDMARKS] = std::array::from_fn(|k| points[source_index[k]]);
-    Ok(AnnulusLandmarks {
-        points: pts,
-        source_index,
-        warnings,
-    })
+    Ok(AnnulusLandmarks { points: pts, source_index, warnings })
 }
 
 /// Vector area ½ Σ (Pᵢ − c) × (Pᵢ₊₁ − c) of the closed polygon (docs §1). Seen from the side it points to, the
@@ -187,10 +167,7 @@ mod tests {
     fn clockwise_polygon_gives_plus_z_atrial_axis() {
         let p = circle(true);
         let a = vector_area(&p);
-        assert!(
-            a.z < 0.0,
-            "clockwise seen from +z has vector area along -z: {a:?}"
-        );
+        assert!(a.z < 0.0, "clockwise seen from +z has vector area along -z: {a:?}");
         let lm: [P3; 16] = std::array::from_fn(|k| p[k]);
         let (_, n) = atrial_axis(&lm);
         assert!((n.z - 1.0).abs() < 1e-12);

@@ -9,13 +9,7 @@ use crate::error::MvrError;
 pub fn check_points(input: &str, points: &[P3]) -> Result<(), MvrError> {
     for (i, p) in points.iter().enumerate() {
         if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
-            return Err(MvrError::NonFinitePoint {
-                input: input.into(),
-                index: i,
-                x: p.x,
-                y: p.y,
-                z: p.z,
-            });
+            return Err(MvrError::NonFinitePoint { input: input.into(), index: i, x: p.x, y: p.y, z: p.z });
         }
     }
     Ok(())
@@ -25,21 +19,13 @@ pub fn check_points(input: &str, points: &[P3]) -> Result<(), MvrError> {
 pub fn check_surface(input: &str, s: &TriSurface) -> Result<(), MvrError> {
     check_points(input, &s.points)?;
     if s.triangles.is_empty() {
-        return Err(MvrError::Degenerate {
-            input: input.into(),
-            message: "has no triangles".into(),
-        });
+        return Err(MvrError::Degenerate { input: input.into(), message: "has no triangles".into() });
     }
     let n = s.points.len();
     for (c, t) in s.triangles.iter().enumerate() {
         for &v in t {
             if v as usize >= n {
-                return Err(MvrError::BadIndex {
-                    input: input.into(),
-                    cell: c,
-                    point: v,
-                    count: n,
-                });
+                return Err(MvrError::BadIndex { input: input.into(), cell: c, point: v, count: n });
             }
         }
     }
@@ -50,21 +36,13 @@ pub fn check_surface(input: &str, s: &TriSurface) -> Result<(), MvrError> {
 pub fn check_tet_mesh(input: &str, m: &TetMesh) -> Result<(), MvrError> {
     check_points(input, &m.points)?;
     if m.tets.is_empty() {
-        return Err(MvrError::Degenerate {
-            input: input.into(),
-            message: "has no tetrahedra".into(),
-        });
+        return Err(MvrError::Degenerate { input: input.into(), message: "has no tetrahedra".into() });
     }
     let n = m.points.len();
     for (c, t) in m.tets.iter().enumerate() {
         for &v in t {
             if v as usize >= n {
-                return Err(MvrError::BadIndex {
-                    input: input.into(),
-                    cell: c,
-                    point: v,
-                    count: n,
-                });
+                return Err(MvrError::BadIndex { input: input.into(), cell: c, point: v, count: n });
             }
         }
     }
@@ -127,11 +105,7 @@ pub fn boundary_surface(mesh: &TetMesh) -> BoundarySurface {
     let mut vertices: Vec<u32> = facets.iter().flatten().copied().collect();
     vertices.sort_unstable();
     vertices.dedup();
-    BoundarySurface {
-        facets,
-        tet_of_facet,
-        vertices,
-    }
+    BoundarySurface { facets, tet_of_facet, vertices }
 }
 
 /// Unit normal of triangle `t` following its winding (zero vector for a degenerate triangle).
@@ -215,11 +189,7 @@ mod tests {
             P3::new(0.0, 0.0, -1.0),
         ];
         // Second tet is negatively oriented on purpose.
-        let mesh = TetMesh {
-            points: points.clone(),
-            tets: vec![[0, 1, 2, 3], [0, 1, 2, 4]],
-            ..Default::default()
-        };
+        let mesh = TetMesh { points: points.clone(), tets: vec![[0, 1, 2, 3], [0, 1, 2, 4]], ..Default::default() };
         let b = boundary_surface(&mesh);
         assert_eq!(b.facets.len(), 6);
         assert_eq!(b.vertices, vec![0, 1, 2, 3, 4]);
@@ -227,20 +197,11 @@ mod tests {
         let mut total = V3::zeros();
         for f in &b.facets {
             let n = area_vector(&points, f);
-            let c = (points[f[0] as usize].coords
-                + points[f[1] as usize].coords
-                + points[f[2] as usize].coords)
-                / 3.0;
-            assert!(
-                n.dot(&(c - centroid.coords)) > 0.0,
-                "facet {f:?} points inward"
-            );
+            let c = (points[f[0] as usize].coords + points[f[1] as usize].coords + points[f[2] as usize].coords) / 3.0;
+            assert!(n.dot(&(c - centroid.coords)) > 0.0, "facet {f:?} points inward");
             total += n;
         }
-        assert!(
-            total.norm() < 1e-12,
-            "closed surface has zero total area vector"
-        );
+        assert!(total.norm() < 1e-12, "closed surface has zero total area vector");
     }
 
     #[test]

@@ -26,12 +26,7 @@ fn flat_points(p: &[P3]) -> Vec<f64> {
 /// The path for the operator's own file: the file output `port` if the plan pairs one with the target
 /// parameter, otherwise a side file named by the parameter (its file name only) or its default; either way the
 /// output `port` is set to the final path.
-fn own_file(
-    ctx: &mut TaskContext<'_>,
-    port: &str,
-    param: &str,
-    default: &str,
-) -> Result<PathBuf, OperatorError> {
+fn own_file(ctx: &mut TaskContext<'_>, port: &str, param: &str, default: &str) -> Result<PathBuf, OperatorError> {
     if ctx.final_output_path(port).is_some() {
         return ctx.output_path(port);
     }
@@ -58,15 +53,9 @@ fn orientation_param(ctx: &TaskContext<'_>) -> Result<NormalOrientation, Operato
         Some(Value::Str(s)) => match s.to_ascii_lowercase().as_str() {
             "atrial" => Ok(NormalOrientation::Atrial),
             "winding" => Ok(NormalOrientation::Winding),
-            _ => Err(OperatorError::param(
-                "normalOrientation",
-                format!("`{s}` is not `atrial` or `winding`"),
-            )),
+            _ => Err(OperatorError::param("normalOrientation", format!("`{s}` is not `atrial` or `winding`"))),
         },
-        Some(v) => Err(OperatorError::param(
-            "normalOrientation",
-            format!("expected a string, got {v:?}"),
-        )),
+        Some(v) => Err(OperatorError::param("normalOrientation", format!("expected a string, got {v:?}"))),
     }
 }
 
@@ -76,18 +65,11 @@ fn side_param(ctx: &TaskContext<'_>) -> Result<SideAlgorithm, OperatorError> {
         Some(Value::Str(s)) => Ok(SideAlgorithm::parse(s)?),
         Some(Value::Int(1)) => Ok(SideAlgorithm::Normals),
         Some(Value::Int(2)) => Ok(SideAlgorithm::HalfSpaces),
-        Some(v) => Err(OperatorError::param(
-            "sideAlgorithm",
-            format!("expected `halfspaces` or `normals`, got {v:?}"),
-        )),
+        Some(v) => Err(OperatorError::param("sideAlgorithm", format!("expected `halfspaces` or `normals`, got {v:?}"))),
     }
 }
 
-fn str_param<'a>(
-    ctx: &'a TaskContext<'_>,
-    name: &str,
-    default: &'a str,
-) -> Result<&'a str, OperatorError> {
+fn str_param<'a>(ctx: &'a TaskContext<'_>, name: &str, default: &'a str) -> Result<&'a str, OperatorError> {
     if ctx.param(name).is_some() {
         ctx.param_str(name)
     } else {
@@ -104,19 +86,13 @@ fn usize_param(
 ) -> Result<usize, OperatorError> {
     let v = ctx.param_i64_or(name, default as i64)?;
     if v < lo as i64 || v > hi as i64 {
-        return Err(OperatorError::param(
-            name,
-            format!("{v} is outside [{lo}, {hi}]"),
-        ));
+        return Err(OperatorError::param(name, format!("{v} is outside [{lo}, {hi}]")));
     }
     Ok(v as usize)
 }
 
 /// Load the segmentation input `port` and prepare it.
-fn load_segmentation(
-    ctx: &TaskContext<'_>,
-    port: &str,
-) -> Result<(TriSurface, Segmentation), OperatorError> {
+fn load_segmentation(ctx: &TaskContext<'_>, port: &str) -> Result<(TriSurface, Segmentation), OperatorError> {
     let path = ctx.input_path(port)?.to_path_buf();
     let s = fileio::read_surface(port, &path)?;
     let name = format!("{port} ({})", path.display());
@@ -131,11 +107,7 @@ fn log_orientation(ctx: &TaskContext<'_>, seg: &Segmentation) {
             m.x,
             m.y,
             m.z,
-            if *flipped {
-                ", flipped to face the atrium"
-            } else {
-                ""
-            }
+            if *flipped { ", flipped to face the atrium" } else { "" }
         ));
     }
     for w in &seg.landmarks.warnings {
@@ -168,32 +140,17 @@ impl Operator for MaterialIdProducer {
             count(classify::MAT_LOWER)
         ));
         let path = own_file(ctx, "inpMeshFile", "outputFilename", "hf3inpMeshFile.inp")?;
-        write_text(
-            &path,
-            &inp::labelled_mesh_inp(&vol.points, &b.facets, &mats, &vol.tets),
-        )?;
-        ctx.set_output(
-            "points",
-            Value::ListI(b.facets.iter().flatten().map(|&v| v as i64).collect()),
-        );
-        ctx.set_output(
-            "tets",
-            Value::ListI(vol.tets.iter().flatten().map(|&v| v as i64).collect()),
-        );
+        write_text(&path, &inp::labelled_mesh_inp(&vol.points, &b.facets, &mats, &vol.tets))?;
+        ctx.set_output("points", Value::ListI(b.facets.iter().flatten().map(|&v| v as i64).collect()));
+        ctx.set_output("tets", Value::ListI(vol.tets.iter().flatten().map(|&v| v as i64).collect()));
         ctx.set_output("point_material", Value::ListI(mats));
-        ctx.set_output(
-            "tet_material",
-            Value::ListI(vec![classify::MAT_TET; vol.tets.len()]),
-        );
+        ctx.set_output("tet_material", Value::ListI(vec![classify::MAT_TET; vol.tets.len()]));
         Ok(())
     }
 }
 
 /// Read a ring (polyline with `VertexIDs`) and its landmarks.
-fn load_ring(
-    ctx: &TaskContext<'_>,
-    port: &str,
-) -> Result<(TriSurface, landmarks::AnnulusLandmarks), OperatorError> {
+fn load_ring(ctx: &TaskContext<'_>, port: &str) -> Result<(TriSurface, landmarks::AnnulusLandmarks), OperatorError> {
     let path = ctx.input_path(port)?.to_path_buf();
     let r = fileio::read_surface(port, &path)?;
     let name = format!("{port} ({})", path.display());
@@ -245,21 +202,13 @@ impl Operator for GeometryAnalytics {
         // The original pipeline binds the *volume mesh* to `surface` (the original ignored it). Annulus and
         // leaflet metrics need the annotated segmentation: taken from the optional `segmentation` input, else
         // from `surface` when it carries `VertexIDs`; otherwise they are NaN (with a log line).
-        let port = if ctx.input("segmentation").is_ok() {
-            "segmentation"
-        } else {
-            "surface"
-        };
+        let port = if ctx.input("segmentation").is_ok() { "segmentation" } else { "surface" };
         let spath = ctx.input_path(port)?.to_path_buf();
         let sname = format!("{port} ({})", spath.display());
         let annotated = match msml_geom::io::read(&spath)
             .map_err(|e| OperatorError::file(&spath, format!("input `{port}`: {e}")))?
         {
-            msml_geom::Dataset::PolyData(s)
-                if s.point_data.get(landmarks::VERTEX_IDS).is_some() =>
-            {
-                Some(s)
-            }
+            msml_geom::Dataset::PolyData(s) if s.point_data.get(landmarks::VERTEX_IDS).is_some() => Some(s),
             _ if port == "segmentation" => {
                 return Err(MvrError::VertexIds {
                     input: sname,
@@ -280,17 +229,17 @@ impl Operator for GeometryAnalytics {
                 Some((surf, ids, lm))
             }
             None => {
-                ctx.info(&format!("{sname} has no landmark annotation (`VertexIDs`); annulus and leaflet metrics are NaN"));
+                ctx.info(&format!(
+                    "{sname} has no landmark annotation (`VertexIDs`); annulus and leaflet metrics are NaN"
+                ));
                 None
             }
         };
         for w in &ring_lm.warnings {
             ctx.info(&format!("warning: {w}"));
         }
-        let info = analytics::geometry_info(&ring.points).ok_or_else(|| MvrError::Degenerate {
-            input: "ring".into(),
-            message: "has no points".into(),
-        })?;
+        let info = analytics::geometry_info(&ring.points)
+            .ok_or_else(|| MvrError::Degenerate { input: "ring".into(), message: "has no points".into() })?;
         let ring_m = analytics::annulus_metrics(&ring_lm.points);
         let nan = f64::NAN;
         let unavailable = AnnulusMetrics {
@@ -307,33 +256,21 @@ impl Operator for GeometryAnalytics {
             atrial_axis: msml_geom::V3::new(nan, nan, nan),
             vector_area: msml_geom::V3::new(nan, nan, nan),
         };
-        let annulus = valve
-            .as_ref()
-            .map(|(_, _, lm)| analytics::annulus_metrics(&lm.points))
-            .unwrap_or(unavailable);
+        let annulus = valve.as_ref().map(|(_, _, lm)| analytics::annulus_metrics(&lm.points)).unwrap_or(unavailable);
         let ring_line: Vec<P3> = match ring.lines.first() {
-            Some(l) if l.len() > 1 => l
-                .iter()
-                .map(|&i| ring.points.get(i as usize).copied().unwrap_or(P3::origin()))
-                .collect(),
+            Some(l) if l.len() > 1 => {
+                l.iter().map(|&i| ring.points.get(i as usize).copied().unwrap_or(P3::origin())).collect()
+            }
             _ => ring.points.clone(),
         };
         let centreline = analytics::polyline_length(&ring_line);
         let mismatch: Vec<f64> = (0..landmarks::N_LANDMARKS)
-            .map(|k| {
-                valve
-                    .as_ref()
-                    .map_or(nan, |(_, _, lm)| (ring_lm.points[k] - lm.points[k]).norm())
-            })
+            .map(|k| valve.as_ref().map_or(nan, |(_, _, lm)| (ring_lm.points[k] - lm.points[k]).norm()))
             .collect();
         let leaflets = match &valve {
-            Some((surf, ids, lm)) => analytics::leaflet_metrics(
-                &surf.points,
-                &surf.triangles,
-                ids,
-                &lm.points,
-                &annulus.atrial_axis,
-            ),
+            Some((surf, ids, lm)) => {
+                analytics::leaflet_metrics(&surf.points, &surf.triangles, ids, &lm.points, &annulus.atrial_axis)
+            }
             None => analytics::LeafletMetrics {
                 anterior_area: nan,
                 posterior_area: nan,
@@ -365,31 +302,23 @@ impl Operator for GeometryAnalytics {
         });
         let default_json = format!("{}_annulus_metrics.json", ctx.task_id());
         let jp = own_file(ctx, "metricsFile", "metricsFilename", &default_json)?;
-        write_text(
-            &jp,
-            &(serde_json::to_string_pretty(&json).unwrap_or_default() + "\n"),
-        )?;
+        write_text(&jp, &(serde_json::to_string_pretty(&json).unwrap_or_default() + "\n"))?;
         ctx.set_output("geometry", Value::ListF(info.as_list()));
         set_metric_outputs(ctx, "annulus", &annulus);
         set_metric_outputs(ctx, "ring", &ring_m);
         ctx.set_output("ringCentrelineLength", Value::Float(centreline));
         ctx.set_output("ringAnnulusMismatch", Value::ListF(mismatch));
-        ctx.set_output(
-            "anteriorLeafletLength",
-            Value::Float(leaflets.anterior_length),
-        );
-        ctx.set_output(
-            "posteriorLeafletLength",
-            Value::Float(leaflets.posterior_length),
-        );
+        ctx.set_output("anteriorLeafletLength", Value::Float(leaflets.anterior_length));
+        ctx.set_output("posteriorLeafletLength", Value::Float(leaflets.posterior_length));
         ctx.set_output("anteriorLeafletArea", Value::Float(leaflets.anterior_area));
-        ctx.set_output(
-            "posteriorLeafletArea",
-            Value::Float(leaflets.posterior_area),
-        );
+        ctx.set_output("posteriorLeafletArea", Value::Float(leaflets.posterior_area));
         ctx.info(&format!(
             "annulus: perimeter {:.2} mm, projected area {:.1} mm², AP {:.2} mm, CW {:.2} mm, height {:.2} mm",
-            annulus.perimeter, annulus.projected_area, annulus.ap_diameter, annulus.commissural_diameter, annulus.saddle_height
+            annulus.perimeter,
+            annulus.projected_area,
+            annulus.ap_diameter,
+            annulus.commissural_diameter,
+            annulus.saddle_height
         ));
         Ok(())
     }
@@ -417,8 +346,7 @@ impl Operator for RingBcProducer {
             midpoints: MidpointMode::parse(str_param(ctx, "midpointMode", "compatible")?)?,
         };
         let b = mesh::boundary_surface(&vol);
-        let bcs =
-            dirichlet::ring_dirichlet_bcs(&vol.points, &b.vertices, &valve_lm, &ring_lm, &opts)?;
+        let bcs = dirichlet::ring_dirichlet_bcs(&vol.points, &b.vertices, &valve_lm, &ring_lm, &opts)?;
         for w in &bcs.warnings {
             ctx.info(&format!("warning: {w}"));
         }
@@ -434,24 +362,10 @@ impl Operator for RingBcProducer {
             maxnd
         ));
         let path = own_file(ctx, "bcDataFile", "outputFilename", "dbcdata.xml")?;
-        write_text(
-            &path,
-            &bcdata::bc_data_xml((&bcs.points, &bcs.displacements), (&[], &[])),
-        )?;
+        write_text(&path, &bcdata::bc_data_xml((&bcs.points, &bcs.displacements), (&[], &[])))?;
         ctx.set_output("points", Value::ListF(flat_points(&bcs.points)));
-        ctx.set_output(
-            "displacements",
-            Value::ListF(
-                bcs.displacements
-                    .iter()
-                    .flat_map(|d| [d.x, d.y, d.z])
-                    .collect(),
-            ),
-        );
-        ctx.set_output(
-            "nodes",
-            Value::ListI(bcs.nodes.iter().map(|&n| n as i64).collect()),
-        );
+        ctx.set_output("displacements", Value::ListF(bcs.displacements.iter().flat_map(|d| [d.x, d.y, d.z]).collect()));
+        ctx.set_output("nodes", Value::ListI(bcs.nodes.iter().map(|&n| n as i64).collect()));
         Ok(())
     }
 }
@@ -475,8 +389,7 @@ impl Operator for ChordaeBcExtender {
             annulus_clearance: ctx.param_f64_or("annulusClearance", 0.0)?,
         };
         let b = mesh::boundary_surface(&vol);
-        let upper =
-            classify::classify_sides(&seg, &vol.points, &b.facets, SideAlgorithm::HalfSpaces);
+        let upper = classify::classify_sides(&seg, &vol.points, &b.facets, SideAlgorithm::HalfSpaces);
         let c = chordae::chordae_bcs(&vol.points, &b, &upper, &seg, &opts)?;
         let n_ant = c.anterior.iter().filter(|&&a| a).count();
         ctx.info(&format!(
@@ -490,16 +403,9 @@ impl Operator for ChordaeBcExtender {
             c.min_separation
         ));
         let path = own_file(ctx, "bcDataFile", "outputFilename", "nbcdata.xml")?;
-        write_text(
-            &path,
-            &bcdata::bc_data_xml((&[], &[]), (&c.points, &c.forces)),
-        )?;
+        write_text(&path, &bcdata::bc_data_xml((&[], &[]), (&c.points, &c.forces)))?;
         // Viewing file: attachment points as vertices, chordae as lines to where they pull.
-        let mut view = TriSurface {
-            points: c.points.clone(),
-            coord_type: CoordType::Float64,
-            ..Default::default()
-        };
+        let mut view = TriSurface { points: c.points.clone(), coord_type: CoordType::Float64, ..Default::default() };
         let targets: Vec<P3> = match (opts.direction, c.tips) {
             (DirectionModel::PmTips, Some((ta, tp))) => {
                 view.points.push(ta);
@@ -520,24 +426,14 @@ impl Operator for ChordaeBcExtender {
             }
         };
         view.verts = (0..c.points.len() as u32).map(|i| vec![i]).collect();
-        let mut leaflet: Vec<i32> = c
-            .anterior
-            .iter()
-            .map(|&a| if a { 17 } else { 18 })
-            .collect();
+        let mut leaflet: Vec<i32> = c.anterior.iter().map(|&a| if a { 17 } else { 18 }).collect();
         leaflet.extend(std::iter::repeat_n(0, targets.len()));
         view.point_data.set(DataArray::int32("Leaflet", leaflet));
         let vp = ctx.side_file(&format!("{}_chordae.vtp", ctx.task_id()))?;
         fileio::write_surface(&vp, &view)?;
         ctx.set_output("points", Value::ListF(flat_points(&c.points)));
-        ctx.set_output(
-            "forces",
-            Value::ListF(c.forces.iter().flat_map(|d| [d.x, d.y, d.z]).collect()),
-        );
-        ctx.set_output(
-            "nodes",
-            Value::ListI(c.nodes.iter().map(|&n| n as i64).collect()),
-        );
+        ctx.set_output("forces", Value::ListF(c.forces.iter().flat_map(|d| [d.x, d.y, d.z]).collect()));
+        ctx.set_output("nodes", Value::ListI(c.nodes.iter().map(|&n| n as i64).collect()));
         Ok(())
     }
 }
@@ -553,21 +449,15 @@ impl Operator for SyntheticMitralValve {
             commissural_width: ctx.param_f64_or("commissuralWidth", d.commissural_width)?,
             ap_diameter: ctx.param_f64_or("apDiameter", d.ap_diameter)?,
             saddle_height: ctx.param_f64_or("saddleHeight", d.saddle_height)?,
-            anterior_leaflet_length: ctx
-                .param_f64_or("anteriorLeafletLength", d.anterior_leaflet_length)?,
-            posterior_leaflet_length: ctx
-                .param_f64_or("posteriorLeafletLength", d.posterior_leaflet_length)?,
+            anterior_leaflet_length: ctx.param_f64_or("anteriorLeafletLength", d.anterior_leaflet_length)?,
+            posterior_leaflet_length: ctx.param_f64_or("posteriorLeafletLength", d.posterior_leaflet_length)?,
             resolution: usize_param(ctx, "resolution", d.resolution, 1, 64)?,
             radial_segments: usize_param(ctx, "radialSegments", d.radial_segments, 1, 256)?,
         };
         let s = synthetic::synthetic_valve(&p)?;
         let path = own_file(ctx, "surface", "surfaceFilename", "syntheticValve.vtp")?;
         fileio::write_surface(&path, &s)?;
-        ctx.info(&format!(
-            "synthetic valve: {} points, {} triangles",
-            s.points.len(),
-            s.triangles.len()
-        ));
+        ctx.info(&format!("synthetic valve: {} points, {} triangles", s.points.len(), s.triangles.len()));
         Ok(())
     }
 }
@@ -595,17 +485,9 @@ impl Operator for SyntheticAnnuloplastyRing {
     }
 }
 
-msml_core::register_operator!(
-    "vtuToHf3inpIncMVmatIDsProducer",
-    "1.0.0",
-    MaterialIdProducer
-);
+msml_core::register_operator!("vtuToHf3inpIncMVmatIDsProducer", "1.0.0", MaterialIdProducer);
 msml_core::register_operator!("mvGeometryAnalytics", "1.0.0", GeometryAnalytics);
 msml_core::register_operator!("mvrBCdataProducer", "1.0.0", RingBcProducer);
 msml_core::register_operator!("mvrBCdataExtender", "1.0.0", ChordaeBcExtender);
 msml_core::register_operator!("SyntheticMitralValve", "1.0.0", SyntheticMitralValve);
-msml_core::register_operator!(
-    "SyntheticAnnuloplastyRing",
-    "1.0.0",
-    SyntheticAnnuloplastyRing
-);
+msml_core::register_operator!("SyntheticAnnuloplastyRing", "1.0.0", SyntheticAnnuloplastyRing);

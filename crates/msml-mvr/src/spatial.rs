@@ -25,11 +25,7 @@ impl PointTree {
     pub fn with_subset(points: &[P3], mut ids: Vec<u32>) -> Self {
         let mut axis = vec![0u8; ids.len()];
         build(points, &mut ids, &mut axis, 0);
-        PointTree {
-            points: points.to_vec(),
-            order: ids,
-            axis,
-        }
+        PointTree { points: points.to_vec(), order: ids, axis }
     }
 
     /// Number of indexed points.
@@ -65,11 +61,7 @@ impl PointTree {
         }
         let ax = self.axis[mid] as usize;
         let diff = q[ax] - p[ax];
-        let (first, second) = if diff <= 0.0 {
-            ((lo, mid), (mid + 1, hi))
-        } else {
-            ((mid + 1, hi), (lo, mid))
-        };
+        let (first, second) = if diff <= 0.0 { ((lo, mid), (mid + 1, hi)) } else { ((mid + 1, hi), (lo, mid)) };
         self.search(q, first.0, first.1, best);
         // `<=` keeps equal-distance candidates on the far side reachable for the index tie-break.
         if diff * diff <= best.1 {
@@ -92,15 +84,9 @@ fn build(points: &[P3], ids: &mut [u32], axis: &mut [u8], depth: usize) {
             hi[k] = hi[k].max(p[k]);
         }
     }
-    let ax = (0..3)
-        .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])).then(b.cmp(&a)))
-        .unwrap_or(depth % 3);
+    let ax = (0..3).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])).then(b.cmp(&a))).unwrap_or(depth % 3);
     let mid = ids.len() / 2;
-    ids.select_nth_unstable_by(mid, |&a, &b| {
-        points[a as usize][ax]
-            .total_cmp(&points[b as usize][ax])
-            .then(a.cmp(&b))
-    });
+    ids.select_nth_unstable_by(mid, |&a, &b| points[a as usize][ax].total_cmp(&points[b as usize][ax]).then(a.cmp(&b)));
     axis[mid] = ax as u8;
     let (left, right) = ids.split_at_mut(mid);
     let (la, ra) = axis.split_at_mut(mid);
@@ -146,16 +132,8 @@ impl Aabb {
 
 #[derive(Debug, Clone)]
 enum Node {
-    Leaf {
-        bbox: Aabb,
-        start: usize,
-        end: usize,
-    },
-    Inner {
-        bbox: Aabb,
-        left: usize,
-        right: usize,
-    },
+    Leaf { bbox: Aabb, start: usize, end: usize },
+    Inner { bbox: Aabb, left: usize, right: usize },
 }
 
 /// A bounding-volume hierarchy over triangles for closest-point queries (the `vtkCellLocator::FindClosestPoint`
@@ -178,10 +156,7 @@ impl TriangleLocator {
             .iter()
             .map(|t| {
                 P3::from(
-                    (points[t[0] as usize].coords
-                        + points[t[1] as usize].coords
-                        + points[t[2] as usize].coords)
-                        / 3.0,
+                    (points[t[0] as usize].coords + points[t[1] as usize].coords + points[t[2] as usize].coords) / 3.0,
                 )
             })
             .collect();
@@ -238,9 +213,7 @@ impl TriangleLocator {
         };
         let mid = (start + end) / 2;
         order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
-            centroids[a as usize][ax]
-                .total_cmp(&centroids[b as usize][ax])
-                .then(a.cmp(&b))
+            centroids[a as usize][ax].total_cmp(&centroids[b as usize][ax]).then(a.cmp(&b))
         });
         let left = self.build(order, start, mid, centroids);
         let right = self.build(order, mid, end, centroids);
@@ -253,12 +226,7 @@ impl TriangleLocator {
         if self.nodes.is_empty() {
             return None;
         }
-        let mut best = ClosestPoint {
-            triangle: u32::MAX,
-            point: *q,
-            bary: [0.0; 3],
-            dist2: f64::INFINITY,
-        };
+        let mut best = ClosestPoint { triangle: u32::MAX, point: *q, bary: [0.0; 3], dist2: f64::INFINITY };
         let mut stack = vec![0usize];
         while let Some(n) = stack.pop() {
             match &self.nodes[n] {
@@ -276,12 +244,7 @@ impl TriangleLocator {
                         );
                         let d2 = (p - q).norm_squared();
                         if d2 < best.dist2 || (d2 == best.dist2 && t < best.triangle) {
-                            best = ClosestPoint {
-                                triangle: t,
-                                point: p,
-                                bary,
-                                dist2: d2,
-                            };
+                            best = ClosestPoint { triangle: t, point: p, bary, dist2: d2 };
                         }
                     }
                 }
@@ -373,25 +336,17 @@ mod tests {
     use super::*;
 
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         ((*seed >> 11) as f64) / ((1u64 << 53) as f64)
     }
 
     #[test]
     fn kd_tree_matches_brute_force() {
         let mut s = 7u64;
-        let pts: Vec<P3> = (0..500)
-            .map(|_| P3::new(lcg(&mut s) * 10.0, lcg(&mut s) * 3.0, lcg(&mut s)))
-            .collect();
+        let pts: Vec<P3> = (0..500).map(|_| P3::new(lcg(&mut s) * 10.0, lcg(&mut s) * 3.0, lcg(&mut s))).collect();
         let tree = PointTree::new(&pts);
         for _ in 0..200 {
-            let q = P3::new(
-                lcg(&mut s) * 12.0 - 1.0,
-                lcg(&mut s) * 4.0,
-                lcg(&mut s) * 2.0,
-            );
+            let q = P3::new(lcg(&mut s) * 12.0 - 1.0, lcg(&mut s) * 4.0, lcg(&mut s) * 2.0);
             let (i, d2) = tree.nearest(&q).unwrap();
             let (bi, bd) = pts
                 .iter()
@@ -425,21 +380,12 @@ mod tests {
         }
         let loc = TriangleLocator::new(&pts, &tris);
         for _ in 0..300 {
-            let q = P3::new(
-                lcg(&mut s) * 7.0 - 1.0,
-                lcg(&mut s) * 7.0 - 1.0,
-                lcg(&mut s) * 4.0 - 2.0,
-            );
+            let q = P3::new(lcg(&mut s) * 7.0 - 1.0, lcg(&mut s) * 7.0 - 1.0, lcg(&mut s) * 4.0 - 2.0);
             let c = loc.closest(&q).unwrap();
             let bd = tris
                 .iter()
                 .map(|t| {
-                    let (p, _) = closest_on_triangle(
-                        &q,
-                        &pts[t[0] as usize],
-                        &pts[t[1] as usize],
-                        &pts[t[2] as usize],
-                    );
+                    let (p, _) = closest_on_triangle(&q, &pts[t[0] as usize], &pts[t[1] as usize], &pts[t[2] as usize]);
                     (p - q).norm_squared()
                 })
                 .fold(f64::INFINITY, f64::min);

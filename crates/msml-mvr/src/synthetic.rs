@@ -53,10 +53,7 @@ const PROFILE_ANGLES: (f64, f64) = (15.0 * PI / 180.0, 65.0 * PI / 180.0);
 
 fn param_check(name: &str, v: f64, lo: f64, hi: f64) -> Result<(), MvrError> {
     if !(v >= lo && v <= hi) {
-        return Err(MvrError::Parameter {
-            name: name.into(),
-            message: format!("{v} is outside [{lo}, {hi}]"),
-        });
+        return Err(MvrError::Parameter { name: name.into(), message: format!("{v} is outside [{lo}, {hi}]") });
     }
     Ok(())
 }
@@ -76,25 +73,11 @@ pub fn synthetic_valve(p: &ValveParams) -> Result<TriSurface, MvrError> {
     param_check("commissuralWidth", p.commissural_width, 10.0, 80.0)?;
     param_check("apDiameter", p.ap_diameter, 10.0, 80.0)?;
     param_check("saddleHeight", p.saddle_height, 0.0, 30.0)?;
-    param_check(
-        "anteriorLeafletLength",
-        p.anterior_leaflet_length,
-        2.0,
-        60.0,
-    )?;
-    param_check(
-        "posteriorLeafletLength",
-        p.posterior_leaflet_length,
-        2.0,
-        60.0,
-    )?;
+    param_check("anteriorLeafletLength", p.anterior_leaflet_length, 2.0, 60.0)?;
+    param_check("posteriorLeafletLength", p.posterior_leaflet_length, 2.0, 60.0)?;
     param_check("resolution", p.resolution as f64, 1.0, 64.0)?;
     param_check("radialSegments", p.radial_segments as f64, 1.0, 256.0)?;
-    let (a, b, h) = (
-        p.commissural_width / 2.0,
-        p.ap_diameter / 2.0,
-        p.saddle_height,
-    );
+    let (a, b, h) = (p.commissural_width / 2.0, p.ap_diameter / 2.0, p.saddle_height);
     let annulus = |t: f64| P3::new(a * t.cos(), b * t.sin(), -0.5 * h * (2.0 * t).cos());
     // Inward normal of the ellipse in the xy plane.
     let inward = |t: f64| {
@@ -104,41 +87,23 @@ pub fn synthetic_valve(p: &ValveParams) -> Result<TriSurface, MvrError> {
     let (g0, g1) = PROFILE_ANGLES;
     let dg = g1 - g0;
     // Profile offsets (inward, down) per unit curve length; the chord at s = 1 is scaled to the leaflet length.
-    let prof = |s: f64| {
-        (
-            (g0.cos() - (g0 + dg * s).cos()) / dg,
-            ((g0 + dg * s).sin() - g0.sin()) / dg,
-        )
-    };
+    let prof = |s: f64| ((g0.cos() - (g0 + dg * s).cos()) / dg, ((g0 + dg * s).sin() - g0.sin()) / dg);
     let (ci, cd) = prof(1.0);
     let chord = (ci * ci + cd * cd).sqrt();
     let cols = 8 * p.resolution;
     let rows = p.radial_segments;
-    let mut surf = TriSurface {
-        coord_type: CoordType::Float32,
-        ..Default::default()
-    };
+    let mut surf = TriSurface { coord_type: CoordType::Float32, ..Default::default() };
     let mut ids: Vec<i32> = Vec::new();
-    for (leaflet, length, label, first_id) in [
-        (0usize, p.anterior_leaflet_length, ANTERIOR, 0usize),
-        (1, p.posterior_leaflet_length, POSTERIOR, 8),
-    ] {
+    for (leaflet, length, label, first_id) in
+        [(0usize, p.anterior_leaflet_length, ANTERIOR, 0usize), (1, p.posterior_leaflet_length, POSTERIOR, 8)]
+    {
         let base = surf.points.len() as u32;
         for j in 0..=cols {
             // Anterior: θ from π to 0; posterior: θ from 0 to −π (the last column repeats the ID-0 commissure).
-            let t = if leaflet == 0 {
-                PI - j as f64 * PI / cols as f64
-            } else {
-                -(j as f64) * PI / cols as f64
-            };
+            let t = if leaflet == 0 { PI - j as f64 * PI / cols as f64 } else { -(j as f64) * PI / cols as f64 };
             let psi = j as f64 * PI / cols as f64;
-            let ell =
-                length * (COMMISSURAL_FRACTION + (1.0 - COMMISSURAL_FRACTION) * psi.sin()) / chord;
-            let (a0, u) = if leaflet == 1 && j == cols {
-                (annulus(PI), inward(PI))
-            } else {
-                (annulus(t), inward(t))
-            };
+            let ell = length * (COMMISSURAL_FRACTION + (1.0 - COMMISSURAL_FRACTION) * psi.sin()) / chord;
+            let (a0, u) = if leaflet == 1 && j == cols { (annulus(PI), inward(PI)) } else { (annulus(t), inward(t)) };
             let id = if j % p.resolution == 0 {
                 ((first_id + j / p.resolution) % N_LANDMARKS) as i32
             } else {
@@ -147,16 +112,14 @@ pub fn synthetic_valve(p: &ValveParams) -> Result<TriSurface, MvrError> {
             for i in 0..=rows {
                 let s = i as f64 / rows as f64;
                 let (di, dd) = prof(s);
-                surf.points
-                    .push(round_f32(a0 + u * (ell * di) - V3::z() * (ell * dd)));
+                surf.points.push(round_f32(a0 + u * (ell * di) - V3::z() * (ell * dd)));
                 ids.push(if i == 0 { id } else { label as i32 });
             }
         }
         let idx = |j: usize, i: usize| base + (j * (rows + 1) + i) as u32;
         for j in 0..cols {
             for i in 0..rows {
-                let (p00, p01, p10, p11) =
-                    (idx(j, i), idx(j, i + 1), idx(j + 1, i), idx(j + 1, i + 1));
+                let (p00, p01, p10, p11) = (idx(j, i), idx(j, i + 1), idx(j + 1, i), idx(j + 1, i + 1));
                 surf.triangles.push([p00, p10, p11]);
                 surf.triangles.push([p00, p11, p01]);
             }
@@ -195,14 +158,7 @@ pub struct RingParams {
 
 impl Default for RingParams {
     fn default() -> Self {
-        RingParams {
-            size: 34.0,
-            ap_ratio: 0.75,
-            saddle: true,
-            saddle_height: 4.5,
-            segments: 512,
-            offset_z: 0.0,
-        }
+        RingParams { size: 34.0, ap_ratio: 0.75, saddle: true, saddle_height: 4.5, segments: 512, offset_z: 0.0 }
     }
 }
 
@@ -249,19 +205,12 @@ pub fn synthetic_ring(p: &RingParams) -> Result<TriSurface, MvrError> {
             }
         }
     }
-    let mut surf = TriSurface {
-        coord_type: CoordType::Float32,
-        ..Default::default()
-    };
+    let mut surf = TriSurface { coord_type: CoordType::Float32, ..Default::default() };
     let mut ids = Vec::with_capacity(p.segments + 1);
     for i in 0..p.segments {
         let t = PI - i as f64 * 2.0 * PI / p.segments as f64;
         surf.points.push(round_f32(point(t, amp)));
-        ids.push(if i % step == 0 {
-            (i / step) as i32
-        } else {
-            ANNULUS_OTHER as i32
-        });
+        ids.push(if i % step == 0 { (i / step) as i32 } else { ANNULUS_OTHER as i32 });
     }
     surf.points.push(surf.points[0]);
     ids.push(0);
@@ -285,19 +234,11 @@ pub fn shell_tet_mesh(s: &TriSurface, thickness: f64) -> msml_geom::TetMesh {
     }
     let mut points = Vec::with_capacity(2 * n);
     for (p, m) in s.points.iter().zip(&normals) {
-        let u = if m.norm() > 0.0 {
-            m.normalize()
-        } else {
-            V3::z()
-        };
+        let u = if m.norm() > 0.0 { m.normalize() } else { V3::z() };
         points.push(p - u * (0.5 * thickness));
     }
     for (p, m) in s.points.iter().zip(&normals) {
-        let u = if m.norm() > 0.0 {
-            m.normalize()
-        } else {
-            V3::z()
-        };
+        let u = if m.norm() > 0.0 { m.normalize() } else { V3::z() };
         points.push(p + u * (0.5 * thickness));
     }
     let top = |v: u32| v + n as u32;
@@ -306,11 +247,7 @@ pub fn shell_tet_mesh(s: &TriSurface, thickness: f64) -> msml_geom::TetMesh {
         let mut v = *t;
         v.sort_unstable();
         let [a, b, c] = v;
-        for mut tet in [
-            [a, b, c, top(c)],
-            [a, b, top(b), top(c)],
-            [a, top(a), top(b), top(c)],
-        ] {
+        for mut tet in [[a, b, c, top(c)], [a, b, top(b), top(c)], [a, top(a), top(b), top(c)]] {
             let [p0, p1, p2, p3] = tet.map(|i| points[i as usize]);
             if (p1 - p0).cross(&(p2 - p0)).dot(&(p3 - p0)) < 0.0 {
                 tet.swap(0, 1);
@@ -318,9 +255,5 @@ pub fn shell_tet_mesh(s: &TriSurface, thickness: f64) -> msml_geom::TetMesh {
             tets.push(tet);
         }
     }
-    msml_geom::TetMesh {
-        points,
-        tets,
-        ..Default::default()
-    }
+    msml_geom::TetMesh { points, tets, ..Default::default() }
 }

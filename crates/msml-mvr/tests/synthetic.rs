@@ -52,35 +52,14 @@ fn valve_metrics_equal_parameters() {
             m.commissural_diameter,
             p.commissural_width
         );
-        assert!(
-            within(m.ap_diameter, p.ap_diameter, 0.02),
-            "AP {}",
-            m.ap_diameter
-        );
-        assert!(
-            within(m.saddle_height, p.saddle_height, 0.02),
-            "height {}",
-            m.saddle_height
-        );
-        assert!(
-            m.atrial_axis.z > 0.999,
-            "valve axis +z: {:?}",
-            m.atrial_axis
-        );
+        assert!(within(m.ap_diameter, p.ap_diameter, 0.02), "AP {}", m.ap_diameter);
+        assert!(within(m.saddle_height, p.saddle_height, 0.02), "height {}", m.saddle_height);
+        assert!(m.atrial_axis.z > 0.999, "valve axis +z: {:?}", m.atrial_axis);
         assert!(m.vector_area.z < 0.0, "IDs clockwise seen from the atrium");
         let ids = landmarks::vertex_ids("s", &s).unwrap();
-        let lf =
-            analytics::leaflet_metrics(&s.points, &s.triangles, &ids, &l.points, &m.atrial_axis);
-        assert!(
-            within(lf.anterior_length, p.anterior_leaflet_length, 0.02),
-            "AL {}",
-            lf.anterior_length
-        );
-        assert!(
-            within(lf.posterior_length, p.posterior_leaflet_length, 0.02),
-            "PL {}",
-            lf.posterior_length
-        );
+        let lf = analytics::leaflet_metrics(&s.points, &s.triangles, &ids, &l.points, &m.atrial_axis);
+        assert!(within(lf.anterior_length, p.anterior_leaflet_length, 0.02), "AL {}", lf.anterior_length);
+        assert!(within(lf.posterior_length, p.posterior_leaflet_length, 0.02), "PL {}", lf.posterior_length);
         assert!(lf.anterior_area > 0.0 && lf.posterior_area > 0.0);
     }
 }
@@ -90,10 +69,7 @@ fn valve_is_annotated_like_a_segmentation() {
     let s = synthetic::synthetic_valve(&ValveParams::default()).unwrap();
     let ids = landmarks::vertex_ids("s", &s).unwrap();
     assert_eq!(s.coord_type, msml_geom::CoordType::Float32);
-    assert!(matches!(
-        s.point_data.get("VertexIDs").unwrap().values,
-        msml_geom::ArrayValues::Int32(_)
-    ));
+    assert!(matches!(s.point_data.get("VertexIDs").unwrap().values, msml_geom::ArrayValues::Int32(_)));
     // 0 and 8 once per leaflet, the others once.
     for k in 0..16 {
         let c = ids.iter().filter(|&&i| i == k).count();
@@ -106,32 +82,17 @@ fn valve_is_annotated_like_a_segmentation() {
     for (m, _) in &seg.component_orientation {
         assert!(m.z > 0.3, "{m:?}");
     }
-    let zmax = s
-        .points
-        .iter()
-        .map(|p| p.z)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let zmax = s.points.iter().map(|p| p.z).fold(f64::NEG_INFINITY, f64::max);
     assert!(zmax <= 3.0 + 1e-6, "nothing above the saddle horn");
-    assert!(
-        s.points.iter().any(|p| p.z < -10.0),
-        "leaflets hang into the ventricle"
-    );
+    assert!(s.points.iter().any(|p| p.z < -10.0), "leaflets hang into the ventricle");
 }
 
 #[test]
 fn ring_metrics_equal_parameters() {
     for p in [
         RingParams::default(),
-        RingParams {
-            size: 24.0,
-            saddle: false,
-            ..Default::default()
-        },
-        RingParams {
-            size: 40.0,
-            saddle_height: 6.0,
-            ..Default::default()
-        },
+        RingParams { size: 24.0, saddle: false, ..Default::default() },
+        RingParams { size: 40.0, saddle_height: 6.0, ..Default::default() },
     ] {
         let r = synthetic::synthetic_ring(&p).unwrap();
         assert_eq!(r.points.len(), 513);
@@ -143,22 +104,10 @@ fn ring_metrics_equal_parameters() {
         }
         assert_eq!(ids[512], 0);
         let m = analytics::annulus_metrics(&lm(&r).points);
-        assert!(
-            within(m.commissural_diameter, p.size, 0.02),
-            "{}",
-            m.commissural_diameter
-        );
-        assert!(
-            within(m.ap_diameter, p.size * p.ap_ratio, 0.02),
-            "{}",
-            m.ap_diameter
-        );
+        assert!(within(m.commissural_diameter, p.size, 0.02), "{}", m.commissural_diameter);
+        assert!(within(m.ap_diameter, p.size * p.ap_ratio, 0.02), "{}", m.ap_diameter);
         let h = if p.saddle { p.saddle_height } else { 0.0 };
-        assert!(
-            (m.saddle_height - h).abs() <= 0.02 * h.max(1.0),
-            "height {} vs {h}",
-            m.saddle_height
-        );
+        assert!((m.saddle_height - h).abs() <= 0.02 * h.max(1.0), "height {} vs {h}", m.saddle_height);
         assert!(m.vector_area.z < 0.0);
     }
 }
@@ -220,40 +169,21 @@ fn chain_on_shell_mesh() {
             }
         }
         let pct = 100.0 * ok as f64 / total as f64;
-        assert!(
-            pct > 99.0,
-            "{alg:?}: {pct}% of top/bottom facets as expected"
-        );
+        assert!(pct > 99.0, "{alg:?}: {pct}% of top/bottom facets as expected");
         // Each label is one connected surface up to single rim-wall facets at the free edge and the commissures.
         for (m, pieces) in [(17, 1), (18, 1), (20, 2)] {
-            let sizes = classify::component_sizes(
-                &b.facets,
-                &mats.iter().map(|&x| x == m).collect::<Vec<_>>(),
-            );
+            let sizes = classify::component_sizes(&b.facets, &mats.iter().map(|&x| x == m).collect::<Vec<_>>());
             let total: usize = sizes.iter().sum();
             let main: usize = sizes.iter().take(pieces).sum();
-            assert!(
-                main as f64 >= 0.97 * total as f64,
-                "{alg:?}: label {m} pieces {sizes:?}"
-            );
+            assert!(main as f64 >= 0.97 * total as f64, "{alg:?}: label {m} pieces {sizes:?}");
         }
     }
     // Ring BCs.
     let r = synthetic::synthetic_ring(&RingParams::default()).unwrap();
-    let bcs = dirichlet::ring_dirichlet_bcs(
-        &vol.points,
-        &b.vertices,
-        &lm(&s),
-        &lm(&r),
-        &DirichletOptions::default(),
-    )
-    .unwrap();
+    let bcs = dirichlet::ring_dirichlet_bcs(&vol.points, &b.vertices, &lm(&s), &lm(&r), &DirichletOptions::default())
+        .unwrap();
     assert!(bcs.points.len() >= 32);
-    assert!(
-        bcs.snap_distances.iter().all(|&d| d <= 0.26),
-        "{:?}",
-        bcs.snap_distances
-    );
+    assert!(bcs.snap_distances.iter().all(|&d| d <= 0.26), "{:?}", bcs.snap_distances);
     for (i, d) in bcs.displacements.iter().enumerate() {
         assert!(d.norm() < 6.0, "point {i} ({}): {}", bcs.roles[i], d.norm());
     }
@@ -262,22 +192,15 @@ fn chain_on_shell_mesh() {
         &b.vertices,
         &lm(&s),
         &lm(&r),
-        &DirichletOptions {
-            midpoints: MidpointMode::SnapToNodes,
-            ..Default::default()
-        },
+        &DirichletOptions { midpoints: MidpointMode::SnapToNodes, ..Default::default() },
     )
     .unwrap();
-    assert!(
-        snapped.node_distances.iter().all(|&d| d == 0.0),
-        "snap mode constrains mesh nodes only"
-    );
+    assert!(snapped.node_distances.iter().all(|&d| d == 0.0), "snap mode constrains mesh nodes only");
     // Chordae.
     let upper = classify::classify_sides(&seg, &vol.points, &b.facets, SideAlgorithm::HalfSpaces);
     // The shell's leaflets are not welded at the commissures (a voxel-based mesh fuses them), so the rim
     // component of the seed is one leaflet: single-point forces work, the pm-tips model refuses.
-    let c =
-        chordae::chordae_bcs(&vol.points, &b, &upper, &seg, &ChordaeOptions::default()).unwrap();
+    let c = chordae::chordae_bcs(&vol.points, &b, &upper, &seg, &ChordaeOptions::default()).unwrap();
     assert_eq!(c.points.len(), 16);
     assert!(c.min_separation > 3.0, "{}", c.min_separation);
     for (x, f) in c.points.iter().zip(&c.forces) {
@@ -290,10 +213,7 @@ fn chain_on_shell_mesh() {
         &b,
         &upper,
         &seg,
-        &ChordaeOptions {
-            direction: DirectionModel::PmTips,
-            ..Default::default()
-        },
+        &ChordaeOptions { direction: DirectionModel::PmTips, ..Default::default() },
     )
     .unwrap_err();
     assert_eq!(e.code(), "E508", "{e}");
@@ -304,10 +224,7 @@ fn chain_on_shell_mesh() {
         &b,
         &upper,
         &seg,
-        &ChordaeOptions {
-            annulus_clearance: 2.0,
-            ..Default::default()
-        },
+        &ChordaeOptions { annulus_clearance: 2.0, ..Default::default() },
     )
     .unwrap();
     assert!(c.points.iter().all(|p| p.z < -2.0), "{:?}", c.points);
@@ -318,11 +235,8 @@ fn broken_ring_is_rejected_naming_missing_landmarks() {
     let s = synthetic::synthetic_valve(&ValveParams::default()).unwrap();
     let mut r = synthetic::synthetic_ring(&RingParams::default()).unwrap();
     // The MSML 1.0 ring: landmark 0 once, every other point 16.
-    let ids: Vec<i32> = (0..r.points.len())
-        .map(|i| if i == 0 { 0 } else { 16 })
-        .collect();
-    r.point_data
-        .set(msml_geom::DataArray::int32("VertexIDs", ids));
+    let ids: Vec<i32> = (0..r.points.len()).map(|i| if i == 0 { 0 } else { 16 }).collect();
+    r.point_data.set(msml_geom::DataArray::int32("VertexIDs", ids));
     let rid = landmarks::vertex_ids("ring.vtp", &r).unwrap();
     let e = landmarks::collect_landmarks("ring.vtp", &r.points, &rid).unwrap_err();
     assert_eq!(e.code(), "E502");
@@ -334,10 +248,7 @@ fn broken_ring_is_rejected_naming_missing_landmarks() {
         other => panic!("{other}"),
     }
     let text = e.to_string();
-    assert!(
-        text.contains("1 (annulus control point)") && text.contains("12 (posterior annulus)"),
-        "{text}"
-    );
+    assert!(text.contains("1 (annulus control point)") && text.contains("12 (posterior annulus)"), "{text}");
     let _ = s;
 }
 
@@ -351,65 +262,35 @@ fn reversed_ring_needs_the_flag_and_bound_is_enforced() {
     // Mirror the annotation: landmark k ↔ (16 − k) mod 16.
     let orig = rl.points;
     rl.points = std::array::from_fn(|k| orig[(16 - k) % 16]);
-    let e = dirichlet::ring_dirichlet_bcs(
-        &vol.points,
-        &b.vertices,
-        &lm(&s),
-        &rl,
-        &DirichletOptions::default(),
-    )
-    .unwrap_err();
+    let e = dirichlet::ring_dirichlet_bcs(&vol.points, &b.vertices, &lm(&s), &rl, &DirichletOptions::default())
+        .unwrap_err();
     assert_eq!(e.code(), "E505", "{e}");
     let ok = dirichlet::ring_dirichlet_bcs(
         &vol.points,
         &b.vertices,
         &lm(&s),
         &rl,
-        &DirichletOptions {
-            reverse_ring: true,
-            ..Default::default()
-        },
+        &DirichletOptions { reverse_ring: true, ..Default::default() },
     )
     .unwrap();
-    let plain = dirichlet::ring_dirichlet_bcs(
-        &vol.points,
-        &b.vertices,
-        &lm(&s),
-        &lm(&r),
-        &DirichletOptions::default(),
-    )
-    .unwrap();
-    assert_eq!(
-        ok.displacements, plain.displacements,
-        "reversing restores the pairing"
-    );
+    let plain = dirichlet::ring_dirichlet_bcs(&vol.points, &b.vertices, &lm(&s), &lm(&r), &DirichletOptions::default())
+        .unwrap();
+    assert_eq!(ok.displacements, plain.displacements, "reversing restores the pairing");
     assert!(ok.warnings.iter().any(|w| w.contains("reversed")));
     // A far-away ring: |d| bound.
     let mut far = lm(&r);
     for p in far.points.iter_mut() {
         p.z += 40.0;
     }
-    let e = dirichlet::ring_dirichlet_bcs(
-        &vol.points,
-        &b.vertices,
-        &lm(&s),
-        &far,
-        &DirichletOptions::default(),
-    )
-    .unwrap_err();
+    let e = dirichlet::ring_dirichlet_bcs(&vol.points, &b.vertices, &lm(&s), &far, &DirichletOptions::default())
+        .unwrap_err();
     assert_eq!(e.code(), "E507", "{e}");
     assert!(e.to_string().contains("landmark 0"), "{e}");
     // A target at the origin.
     let mut zero = lm(&r);
     zero.points[5] = P3::origin();
-    let e = dirichlet::ring_dirichlet_bcs(
-        &vol.points,
-        &b.vertices,
-        &lm(&s),
-        &zero,
-        &DirichletOptions::default(),
-    )
-    .unwrap_err();
+    let e = dirichlet::ring_dirichlet_bcs(&vol.points, &b.vertices, &lm(&s), &zero, &DirichletOptions::default())
+        .unwrap_err();
     assert_eq!(e.code(), "E506");
     assert!(e.to_string().contains("ring landmark 5"), "{e}");
 }
@@ -428,14 +309,9 @@ fn bad_segmentations_give_located_errors() {
     assert_eq!(e.code(), "E504");
     assert!(e.to_string().contains("point 37"), "{e}");
     let mut no_post = good.clone();
-    let ids: Vec<i32> = landmarks::vertex_ids("s", &good)
-        .unwrap()
-        .iter()
-        .map(|&i| if i == 18 { 17 } else { i as i32 })
-        .collect();
-    no_post
-        .point_data
-        .set(msml_geom::DataArray::int32("VertexIDs", ids));
+    let ids: Vec<i32> =
+        landmarks::vertex_ids("s", &good).unwrap().iter().map(|&i| if i == 18 { 17 } else { i as i32 }).collect();
+    no_post.point_data.set(msml_geom::DataArray::int32("VertexIDs", ids));
     let e = Segmentation::new("seg.vtp", &no_post, NormalOrientation::Atrial).unwrap_err();
     assert_eq!(e.code(), "E503");
     assert!(e.to_string().contains("label 18"), "{e}");
@@ -445,38 +321,18 @@ fn bad_segmentations_give_located_errors() {
     assert_eq!(e.code(), "E512");
     assert!(e.to_string().contains("cell 5"), "{e}");
     let mut short = good.clone();
-    short
-        .point_data
-        .set(msml_geom::DataArray::int32("VertexIDs", vec![0; 10]));
-    assert_eq!(
-        Segmentation::new("seg.vtp", &short, NormalOrientation::Atrial)
-            .unwrap_err()
-            .code(),
-        "E501"
-    );
+    short.point_data.set(msml_geom::DataArray::int32("VertexIDs", vec![0; 10]));
+    assert_eq!(Segmentation::new("seg.vtp", &short, NormalOrientation::Atrial).unwrap_err().code(), "E501");
     // Too few rim vertices for k.
     let vol = synthetic::shell_tet_mesh(&good, 0.5);
     let b = mesh::boundary_surface(&vol);
     let seg = Segmentation::new("s", &good, NormalOrientation::Atrial).unwrap();
     let upper = classify::classify_sides(&seg, &vol.points, &b.facets, SideAlgorithm::HalfSpaces);
-    let e = chordae::chordae_bcs(
-        &vol.points,
-        &b,
-        &upper,
-        &seg,
-        &ChordaeOptions {
-            k: 1_000_000,
-            ..Default::default()
-        },
-    )
-    .unwrap_err();
+    let e = chordae::chordae_bcs(&vol.points, &b, &upper, &seg, &ChordaeOptions { k: 1_000_000, ..Default::default() })
+        .unwrap_err();
     assert_eq!(e.code(), "E509");
     // Generator parameter ranges.
-    let e = synthetic::synthetic_ring(&RingParams {
-        size: 50.0,
-        ..Default::default()
-    })
-    .unwrap_err();
+    let e = synthetic::synthetic_ring(&RingParams { size: 50.0, ..Default::default() }).unwrap_err();
     assert_eq!(e.code(), "E511");
     assert!(e.to_string().contains("size"));
 }
@@ -488,34 +344,19 @@ fn deterministic_results() {
         let vol = synthetic::shell_tet_mesh(&s, 0.5);
         let b = mesh::boundary_surface(&vol);
         let seg = Segmentation::new("s", &s, NormalOrientation::Atrial).unwrap();
-        let mats =
-            classify::facet_materials(&seg, &vol.points, &b.facets, SideAlgorithm::HalfSpaces);
+        let mats = classify::facet_materials(&seg, &vol.points, &b.facets, SideAlgorithm::HalfSpaces);
         let text = msml_mvr::inp::labelled_mesh_inp(&vol.points, &b.facets, &mats, &vol.tets);
         let r = synthetic::synthetic_ring(&RingParams::default()).unwrap();
-        let bcs = dirichlet::ring_dirichlet_bcs(
-            &vol.points,
-            &b.vertices,
-            &lm(&s),
-            &lm(&r),
-            &DirichletOptions::default(),
-        )
-        .unwrap();
-        let upper =
-            classify::classify_sides(&seg, &vol.points, &b.facets, SideAlgorithm::HalfSpaces);
-        let c = chordae::chordae_bcs(&vol.points, &b, &upper, &seg, &ChordaeOptions::default())
-            .unwrap();
-        let xml = msml_mvr::bcdata::bc_data_xml(
-            (&bcs.points, &bcs.displacements),
-            (&c.points, &c.forces),
-        );
+        let bcs =
+            dirichlet::ring_dirichlet_bcs(&vol.points, &b.vertices, &lm(&s), &lm(&r), &DirichletOptions::default())
+                .unwrap();
+        let upper = classify::classify_sides(&seg, &vol.points, &b.facets, SideAlgorithm::HalfSpaces);
+        let c = chordae::chordae_bcs(&vol.points, &b, &upper, &seg, &ChordaeOptions::default()).unwrap();
+        let xml = msml_mvr::bcdata::bc_data_xml((&bcs.points, &bcs.displacements), (&c.points, &c.forces));
         (text, xml)
     };
     let a = run();
-    let b = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap()
-        .install(run);
+    let b = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(run);
     assert_eq!(a, b, "same bytes on any thread count");
 }
 

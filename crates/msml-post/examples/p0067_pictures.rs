@@ -31,26 +31,17 @@ fn run_op(
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let out = PathBuf::from(
-        args.get(1)
-            .cloned()
-            .unwrap_or_else(|| "p0067_pictures".into()),
-    );
+    let out = PathBuf::from(args.get(1).cloned().unwrap_or_else(|| "p0067_pictures".into()));
     let steps: u32 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(20);
-    let reference = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/mitral/P0067/msml-reference");
+    let reference = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/mitral/P0067/msml-reference");
     std::fs::create_dir_all(out.join("sim")).unwrap();
     let sim = out.join("sim");
-    for (link, target) in [
-        ("mesh.inp", "mvVolumeMesh3D_hf3inp_apr10.inp"),
-        ("bc.xml", "bcdata.xml"),
-    ] {
+    for (link, target) in [("mesh.inp", "mvVolumeMesh3D_hf3inp_apr10.inp"), ("bc.xml", "bcdata.xml")] {
         let l = sim.join(link);
         let _ = std::fs::remove_file(&l);
         std::os::unix::fs::symlink(reference.join(target).canonicalize().unwrap(), &l).unwrap();
     }
-    let (mut scene, _) =
-        msml_hiflow3::scene::Hf3Scene::read(&reference.join("hf3_scene.xml")).unwrap();
+    let (mut scene, _) = msml_hiflow3::scene::Hf3Scene::read(&reference.join("hf3_scene.xml")).unwrap();
     scene.mesh_filename = "mesh.inp".into();
     scene.bc_data_filename = "bc.xml".into();
     scene.output_path_and_prefix = "hf3_elastsim_".into();
@@ -70,11 +61,7 @@ fn main() {
         &scene,
         &bc,
         &sim,
-        &mut msml_hiflow3::solve::SolveHooks {
-            progress: &mut progress,
-            log: &mut log,
-            cancelled: &cancelled,
-        },
+        &mut msml_hiflow3::solve::SolveHooks { progress: &mut progress, log: &mut log, cancelled: &cancelled },
     )
     .unwrap();
     eprintln!(
@@ -86,15 +73,9 @@ fn main() {
 
     let vm = msml_post::ops::VonMisesStressComputation;
     let mut inputs = BTreeMap::new();
-    inputs.insert(
-        "path_to_sim_results".to_string(),
-        Value::File(outcome.index.clone()),
-    );
+    inputs.insert("path_to_sim_results".to_string(), Value::File(outcome.index.clone()));
     let targets: BTreeMap<String, PathBuf> = [
-        (
-            "mvMeshDeformedWithVonMisesStressData".to_string(),
-            out.join("vonMises_last.vtu"),
-        ),
+        ("mvMeshDeformedWithVonMisesStressData".to_string(), out.join("vonMises_last.vtu")),
         ("stressSeries".to_string(), out.join("vonMises.pvd")),
     ]
     .into_iter()
@@ -102,10 +83,7 @@ fn main() {
     run_op(&vm, "vonMises", &out, inputs, BTreeMap::new(), targets);
 
     let mut inputs = BTreeMap::new();
-    inputs.insert(
-        "stressSeries".to_string(),
-        Value::File(out.join("vonMises.pvd")),
-    );
+    inputs.insert("stressSeries".to_string(), Value::File(out.join("vonMises.pvd")));
     let targets: BTreeMap<String, PathBuf> = [
         ("atrialView".to_string(), out.join("render_atrial.png")),
         ("sideView".to_string(), out.join("render_side.png")),
@@ -116,40 +94,21 @@ fn main() {
     let mut params = BTreeMap::new();
     // The P0067 atrial axis (annulus LSQ-plane normal, docs/mvr.md) is ≈ +z.
     params.insert("valveAxis".to_string(), Value::ListF(vec![0.0, 0.0, 1.0]));
-    run_op(
-        &msml_post::ops::RenderValve,
-        "render",
-        &out,
-        inputs,
-        params,
-        targets,
-    );
+    run_op(&msml_post::ops::RenderValve, "render", &out, inputs, params, targets);
 
     // The report: landmarks from the annotated segmentation, no analytics record (that is mvGeometryAnalytics').
     let seg = reference.join("../segmentation.vtp");
     let mut inputs = BTreeMap::new();
-    inputs.insert(
-        "stressSeries".to_string(),
-        Value::File(out.join("vonMises.pvd")),
-    );
-    for (port, f) in [
-        ("atrialView", "render_atrial.png"),
-        ("sideView", "render_side.png"),
-        ("timePlot", "render_timeplot.png"),
-    ] {
+    inputs.insert("stressSeries".to_string(), Value::File(out.join("vonMises.pvd")));
+    for (port, f) in
+        [("atrialView", "render_atrial.png"), ("sideView", "render_side.png"), ("timePlot", "render_timeplot.png")]
+    {
         inputs.insert(port.to_string(), Value::File(out.join(f)));
     }
     let analytics = out.join("analytics.json");
     std::fs::write(&analytics, "{}").unwrap();
     inputs.insert("annulusMetrics".to_string(), Value::File(analytics));
     inputs.insert("segmentation".to_string(), Value::File(seg));
-    run_op(
-        &msml_post::ops::MvrReport,
-        "report",
-        &out,
-        inputs,
-        BTreeMap::new(),
-        BTreeMap::new(),
-    );
+    run_op(&msml_post::ops::MvrReport, "report", &out, inputs, BTreeMap::new(), BTreeMap::new());
     eprintln!("pictures and report in {}", out.display());
 }

@@ -9,9 +9,7 @@ use msml_geom::io::read_grid;
 use msml_geom::series::{SeriesIndex, SeriesStep};
 use msml_geom::V3;
 
-use crate::picture::{
-    boundary_faces, plot_panels, render_valve, standard_views, Curve, DrawMesh, Panel, ValvePicture,
-};
+use crate::picture::{boundary_faces, plot_panels, render_valve, standard_views, Curve, DrawMesh, Panel, ValvePicture};
 use crate::process::{deformed_with_stress, displacement_of, percentile};
 use crate::stress::Lame;
 
@@ -28,14 +26,8 @@ msml_core::register_operator!(
 
 /// The material: explicit parameters win; otherwise the producer's `series.json` sidecar.
 fn material(ctx: &TaskContext<'_>, index: Option<&Path>) -> Result<Lame, OperatorError> {
-    let l = ctx
-        .param("matParam_Lambda")
-        .map(|_| ctx.param_f64("matParam_Lambda"))
-        .transpose()?;
-    let m = ctx
-        .param("matParam_Mu")
-        .map(|_| ctx.param_f64("matParam_Mu"))
-        .transpose()?;
+    let l = ctx.param("matParam_Lambda").map(|_| ctx.param_f64("matParam_Lambda")).transpose()?;
+    let m = ctx.param("matParam_Mu").map(|_| ctx.param_f64("matParam_Mu")).transpose()?;
     if let (Some(lambda), Some(mu)) = (l, m) {
         return Ok(Lame { lambda, mu });
     }
@@ -44,10 +36,7 @@ fn material(ctx: &TaskContext<'_>, index: Option<&Path>) -> Result<Lame, Operato
         if side.exists() {
             let s = SeriesIndex::read(&side).map_err(|e| OperatorError::file(&side, e))?;
             if let Some(mat) = s.material {
-                return Ok(Lame {
-                    lambda: l.unwrap_or(mat.lambda_kpa),
-                    mu: m.unwrap_or(mat.mu_kpa),
-                });
+                return Ok(Lame { lambda: l.unwrap_or(mat.lambda_kpa), mu: m.unwrap_or(mat.mu_kpa) });
             }
         }
     }
@@ -60,18 +49,9 @@ fn material(ctx: &TaskContext<'_>, index: Option<&Path>) -> Result<Lame, Operato
 
 /// Step number from a HiFlow3-style name (`…Tstep.0045.vtu`, `step_0045.vtu`), else the position.
 fn step_number(path: &Path, position: usize) -> u32 {
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let digits: String = stem
-        .chars()
-        .rev()
-        .take_while(|c| c.is_ascii_digit())
-        .collect::<Vec<_>>()
-        .into_iter()
-        .rev()
-        .collect();
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let digits: String =
+        stem.chars().rev().take_while(|c| c.is_ascii_digit()).collect::<Vec<_>>().into_iter().rev().collect();
     digits.parse().unwrap_or(position as u32)
 }
 
@@ -82,34 +62,19 @@ impl Operator for VonMisesStressComputation {
             Value::File(p) if p.extension().is_some_and(|e| e == "pvd") => Some(p.clone()),
             _ => None,
         };
-        let producer_meta = index
-            .as_deref()
-            .map(SeriesIndex::sidecar_path)
-            .filter(|p| p.exists());
+        let producer_meta = index.as_deref().map(SeriesIndex::sidecar_path).filter(|p| p.exists());
         let lame = material(ctx, index.as_deref())?;
-        ctx.info(&format!(
-            "material λ = {} kPa, μ = {} kPa",
-            lame.lambda, lame.mu
-        ));
+        ctx.info(&format!("material λ = {} kPa, μ = {} kPa", lame.lambda, lame.mu));
 
         let out_pvd = ctx
             .final_output_path("stressSeries")
             .map(Path::to_path_buf)
-            .ok_or_else(|| OperatorError::Input {
-                port: "stressSeries".into(),
-                message: "no target path".into(),
-            })?;
-        let stem = out_pvd
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "stress".into());
+            .ok_or_else(|| OperatorError::Input { port: "stressSeries".into(), message: "no target path".into() })?;
+        let stem = out_pvd.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "stress".into());
         ctx.announce_stream("stressSeries", Value::File(out_pvd.clone()));
         let mut writer = SeriesWriter::create(&out_pvd)?;
         let mut meta = SeriesIndex {
-            material: Some(msml_geom::series::SeriesMaterial {
-                lambda_kpa: lame.lambda,
-                mu_kpa: lame.mu,
-            }),
+            material: Some(msml_geom::series::SeriesMaterial { lambda_kpa: lame.lambda, mu_kpa: lame.mu }),
             ..Default::default()
         };
         let mut last: Option<msml_geom::UnstructuredGrid> = None;
@@ -118,12 +83,7 @@ impl Operator for VonMisesStressComputation {
         // File-name prefix of the per-step results (the original's `_SimResults_with_vMstressVis_` idea).
         let prefix = match ctx.param("outputPrefix") {
             Some(Value::Str(s)) if !s.contains(['/', '\\']) && s != ".." => s.clone(),
-            Some(_) => {
-                return Err(OperatorError::param(
-                    "outputPrefix",
-                    "expects a plain file-name prefix",
-                ))
-            }
+            Some(_) => return Err(OperatorError::param("outputPrefix", "expects a plain file-name prefix")),
             None => "step_".to_string(),
         };
         while let Some(step_file) = watcher.next_step()? {
@@ -131,28 +91,22 @@ impl Operator for VonMisesStressComputation {
             let grid = read_grid(&step_file).map_err(|e| OperatorError::file(&step_file, e))?;
             let name = step_file.display().to_string();
             let u = displacement_of(&grid).ok_or_else(|| {
-                OperatorError::domain("E405", format!("{name}: no displacement: expected point arrays u0, u1, u2 or `displacement`"))
+                OperatorError::domain(
+                    "E405",
+                    format!("{name}: no displacement: expected point arrays u0, u1, u2 or `displacement`"),
+                )
             })?;
             let (out, stats) = deformed_with_stress(&grid, &u, lame, &name)
                 .map_err(|e| OperatorError::domain("E402", e.to_string()))?;
             let ts = step_number(&step_file, position);
             // Contact figures from the producer's sidecar. The producer may list a step in the .pvd a moment
             // before its sidecar, so wait briefly for the sidecar to catch up (never past its `complete`).
-            let file_name = step_file
-                .file_name()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
+            let file_name = step_file.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
             let mut src_step = None;
             for _ in 0..40 {
-                let producer = producer_meta
-                    .as_deref()
-                    .and_then(|p| SeriesIndex::read(p).ok());
-                src_step = producer.as_ref().and_then(|m| {
-                    m.steps
-                        .iter()
-                        .find(|s| s.file.ends_with(&file_name))
-                        .cloned()
-                });
+                let producer = producer_meta.as_deref().and_then(|p| SeriesIndex::read(p).ok());
+                src_step =
+                    producer.as_ref().and_then(|m| m.steps.iter().find(|s| s.file.ends_with(&file_name)).cloned());
                 if src_step.is_some() || producer.is_none_or(|m| m.complete) {
                     break;
                 }
@@ -162,14 +116,8 @@ impl Operator for VonMisesStressComputation {
             let pvd_time = index
                 .as_deref()
                 .and_then(|i| msml_core::stream::read_pvd(i).ok())
-                .and_then(|v| {
-                    v.into_iter()
-                        .find(|(_, f)| f == &step_file)
-                        .and_then(|(t, _)| t)
-                });
-            let time = pvd_time
-                .or(src_step.as_ref().map(|s| s.time))
-                .unwrap_or(position as f64);
+                .and_then(|v| v.into_iter().find(|(_, f)| f == &step_file).and_then(|(t, _)| t));
+            let time = pvd_time.or(src_step.as_ref().map(|s| s.time)).unwrap_or(position as f64);
             let rel = format!("{stem}_steps/{prefix}{ts:04}.vtu");
             writer.add_step(time, &rel, |tmp| {
                 msml_geom::io::write_grid(tmp, &out, &msml_geom::io::WriteOptions::default())
@@ -186,8 +134,7 @@ impl Operator for VonMisesStressComputation {
                 p95_von_mises_kpa: Some(stats.p95_von_mises_kpa),
                 leaflets: stats.leaflets.clone(),
             });
-            meta.write_sidecar(&out_pvd)
-                .map_err(|e| OperatorError::file(&out_pvd, e))?;
+            meta.write_sidecar(&out_pvd).map_err(|e| OperatorError::file(&out_pvd, e))?;
             ctx.info(&format!(
                 "step {ts}: max von Mises {:.3} kPa, p95 {:.3} kPa, max |u| {:.3} mm",
                 stats.max_von_mises_kpa, stats.p95_von_mises_kpa, stats.max_displacement_mm
@@ -195,11 +142,9 @@ impl Operator for VonMisesStressComputation {
             last = Some(out);
             position += 1;
         }
-        let last =
-            last.ok_or_else(|| OperatorError::domain("E407", "the result series holds no step"))?;
+        let last = last.ok_or_else(|| OperatorError::domain("E407", "the result series holds no step"))?;
         meta.complete = true;
-        meta.write_sidecar(&out_pvd)
-            .map_err(|e| OperatorError::file(&out_pvd, e))?;
+        meta.write_sidecar(&out_pvd).map_err(|e| OperatorError::file(&out_pvd, e))?;
         let files = writer.finish()?;
         let final_vtu = ctx.output_path("mvMeshDeformedWithVonMisesStressData")?;
         msml_geom::io::write_grid(&final_vtu, &last, &msml_geom::io::WriteOptions::default())
@@ -226,32 +171,18 @@ struct StepDrawing {
 
 fn load_step(path: &Path) -> Result<StepDrawing, OperatorError> {
     let grid = read_grid(path).map_err(|e| OperatorError::file(path, e))?;
-    let u = displacement_of(&grid).ok_or_else(|| {
+    let u = displacement_of(&grid)
+        .ok_or_else(|| OperatorError::domain("E405", format!("{}: no displacement arrays", path.display())))?;
+    let vm = grid.point_data.get("vonMises").map(|a| a.values.to_f64_vec()).ok_or_else(|| {
         OperatorError::domain(
-            "E405",
-            format!("{}: no displacement arrays", path.display()),
+            "E408",
+            format!("{}: no `vonMises` point array (run the von Mises post-processing first)", path.display()),
         )
     })?;
-    let vm = grid
-        .point_data
-        .get("vonMises")
-        .map(|a| a.values.to_f64_vec())
-        .ok_or_else(|| {
-            OperatorError::domain(
-                "E408",
-                format!(
-                    "{}: no `vonMises` point array (run the von Mises post-processing first)",
-                    path.display()
-                ),
-            )
-        })?;
     let mut tets = Vec::new();
     for c in 0..grid.num_cells() {
         let cell = grid.cell(c);
-        if matches!(
-            grid.kinds[c],
-            msml_geom::CellKind::Tetra | msml_geom::CellKind::QuadraticTetra
-        ) {
+        if matches!(grid.kinds[c], msml_geom::CellKind::Tetra | msml_geom::CellKind::QuadraticTetra) {
             tets.push([cell[0], cell[1], cell[2], cell[3]]);
         }
     }
@@ -269,14 +200,8 @@ fn load_step(path: &Path) -> Result<StepDrawing, OperatorError> {
         (na > 0.0).then(|| a / na - all / undeformed_pts.len() as f64)
     });
     Ok(StepDrawing {
-        deformed: DrawMesh {
-            points: grid.points.clone(),
-            triangles: faces.clone(),
-        },
-        undeformed: DrawMesh {
-            points: undeformed_pts,
-            triangles: faces,
-        },
+        deformed: DrawMesh { points: grid.points.clone(), triangles: faces.clone() },
+        undeformed: DrawMesh { points: undeformed_pts, triangles: faces },
         von_mises: vm,
         anterior_direction,
     })
@@ -288,10 +213,7 @@ impl Operator for RenderValve {
         let meta_path = SeriesIndex::sidecar_path(&index);
         let meta = SeriesIndex::read(&meta_path).map_err(|e| OperatorError::file(&meta_path, e))?;
         if meta.steps.is_empty() {
-            return Err(OperatorError::domain(
-                "E407",
-                format!("{}: the series holds no step", index.display()),
-            ));
+            return Err(OperatorError::domain("E407", format!("{}: the series holds no step", index.display())));
         }
         let width = ctx.param_i64_or("width", 1000)?.clamp(200, 4000) as usize;
         let height = ctx.param_i64_or("height", 720)?.clamp(150, 4000) as usize;
@@ -299,10 +221,7 @@ impl Operator for RenderValve {
             Some(_) => {
                 let a = ctx.param_list_f64("valveAxis")?;
                 if a.len() != 3 || V3::new(a[0], a[1], a[2]).norm() == 0.0 {
-                    return Err(OperatorError::param(
-                        "valveAxis",
-                        "expects three numbers, not all zero",
-                    ));
+                    return Err(OperatorError::param("valveAxis", "expects three numbers, not all zero"));
                 }
                 V3::new(a[0], a[1], a[2])
             }
@@ -325,11 +244,7 @@ impl Operator for RenderValve {
             let pos = if w < 0 {
                 n + w
             } else {
-                meta.steps
-                    .iter()
-                    .position(|s| s.step as i64 == w)
-                    .map(|p| p as i64)
-                    .unwrap_or(-1)
+                meta.steps.iter().position(|s| s.step as i64 == w).map(|p| p as i64).unwrap_or(-1)
             };
             if pos < 0 || pos >= n {
                 return Err(OperatorError::param(
@@ -367,41 +282,20 @@ impl Operator for RenderValve {
                 let canvas = render_valve(&pic, v, width, height);
                 let name = format!("{task}_step{:04}_{}.png", s.step, v.name);
                 let staged = ctx.side_file(&name)?;
-                canvas
-                    .save_png(&staged)
-                    .map_err(|e| OperatorError::file(&staged, e))?;
+                canvas.save_png(&staged).map_err(|e| OperatorError::file(&staged, e))?;
                 last_pngs.push(ctx.out_dir().join(&name));
             }
         }
         // Time plot of coaptation area and peak stress.
-        let area: Vec<(f64, f64)> = meta
-            .steps
-            .iter()
-            .filter_map(|s| s.contact_area_mm2.map(|a| (s.time, a)))
-            .collect();
-        let peak: Vec<(f64, f64)> = meta
-            .steps
-            .iter()
-            .filter_map(|s| s.max_von_mises_kpa.map(|v| (s.time, v)))
-            .collect();
-        let p95: Vec<(f64, f64)> = meta
-            .steps
-            .iter()
-            .filter_map(|s| s.p95_von_mises_kpa.map(|v| (s.time, v)))
-            .collect();
+        let area: Vec<(f64, f64)> = meta.steps.iter().filter_map(|s| s.contact_area_mm2.map(|a| (s.time, a))).collect();
+        let peak: Vec<(f64, f64)> =
+            meta.steps.iter().filter_map(|s| s.max_von_mises_kpa.map(|v| (s.time, v))).collect();
+        let p95: Vec<(f64, f64)> = meta.steps.iter().filter_map(|s| s.p95_von_mises_kpa.map(|v| (s.time, v))).collect();
         let mut panels = vec![Panel {
             y_label: "von Mises [kPa]",
             curves: vec![
-                Curve {
-                    label: "max",
-                    colour: [200, 30, 30],
-                    points: &peak,
-                },
-                Curve {
-                    label: "95th percentile",
-                    colour: [240, 150, 20],
-                    points: &p95,
-                },
+                Curve { label: "max", colour: [200, 30, 30], points: &peak },
+                Curve { label: "95th percentile", colour: [240, 150, 20], points: &p95 },
             ],
         }];
         if !area.is_empty() {
@@ -409,31 +303,18 @@ impl Operator for RenderValve {
                 0,
                 Panel {
                     y_label: "coaptation area [mm²]",
-                    curves: vec![Curve {
-                        label: "contact",
-                        colour: [30, 90, 200],
-                        points: &area,
-                    }],
+                    curves: vec![Curve { label: "contact", colour: [30, 90, 200], points: &area }],
                 },
             );
         }
-        let plot = plot_panels(
-            "Coaptation and peak stress over time",
-            "time [s]",
-            &panels,
-            width,
-            height,
-        );
+        let plot = plot_panels("Coaptation and peak stress over time", "time [s]", &panels, width, height);
         let plot_staged = ctx.output_path("timePlot")?;
-        plot.save_png(&plot_staged)
-            .map_err(|e| OperatorError::file(&plot_staged, e))?;
+        plot.save_png(&plot_staged).map_err(|e| OperatorError::file(&plot_staged, e))?;
         let atrial = ctx.output_path("atrialView")?;
         let side = ctx.output_path("sideView")?;
         // The ports carry the last chosen step's pictures.
-        std::fs::copy(stage_of(ctx, &last_pngs[0])?, &atrial)
-            .map_err(|e| OperatorError::file(&atrial, e))?;
-        std::fs::copy(stage_of(ctx, &last_pngs[1])?, &side)
-            .map_err(|e| OperatorError::file(&side, e))?;
+        std::fs::copy(stage_of(ctx, &last_pngs[0])?, &atrial).map_err(|e| OperatorError::file(&atrial, e))?;
+        std::fs::copy(stage_of(ctx, &last_pngs[1])?, &side).map_err(|e| OperatorError::file(&side, e))?;
         Ok(())
     }
 }
@@ -456,10 +337,7 @@ fn read_json(path: &Path) -> Result<serde_json::Value, OperatorError> {
 
 /// Ring figures for the summary: from a ring-metrics JSON (flat numbers, or an analytics record with a
 /// `ring.landmarks` object) and the per-landmark mismatch.
-fn ring_section(
-    ring: Option<&serde_json::Value>,
-    analytics: Option<&serde_json::Value>,
-) -> Option<serde_json::Value> {
+fn ring_section(ring: Option<&serde_json::Value>, analytics: Option<&serde_json::Value>) -> Option<serde_json::Value> {
     let mut out = serde_json::Map::new();
     let mut take_numbers = |v: &serde_json::Value, prefix: &str| {
         if let serde_json::Value::Object(m) = v {
@@ -487,22 +365,12 @@ fn ring_section(
         .or_else(|| src.get("mismatch_mm"))
         .or_else(|| analytics.and_then(|a| a.get("ring_annulus_mismatch_mm")))
         .and_then(|m| m.as_array())
-        .map(|a| {
-            a.iter()
-                .map(|x| x.as_f64().unwrap_or(f64::NAN))
-                .collect::<Vec<f64>>()
-        });
+        .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect::<Vec<f64>>());
     if let Some(m) = mismatch {
         let finite: Vec<f64> = m.iter().cloned().filter(|x| x.is_finite()).collect();
         if !finite.is_empty() {
-            out.insert(
-                "mismatch_mean_mm".into(),
-                serde_json::json!(finite.iter().sum::<f64>() / finite.len() as f64),
-            );
-            out.insert(
-                "mismatch_max_mm".into(),
-                serde_json::json!(finite.iter().cloned().fold(0.0, f64::max)),
-            );
+            out.insert("mismatch_mean_mm".into(), serde_json::json!(finite.iter().sum::<f64>() / finite.len() as f64));
+            out.insert("mismatch_max_mm".into(), serde_json::json!(finite.iter().cloned().fold(0.0, f64::max)));
         }
         out.insert("mismatch_mm".into(), serde_json::json!(m));
     }
@@ -522,18 +390,13 @@ pub fn build_summary(
     use serde_json::json;
     let side = SeriesIndex::sidecar_path(stress_series);
     let meta = SeriesIndex::read(&side).map_err(|e| OperatorError::file(&side, e))?;
-    let last = meta.steps.last().ok_or_else(|| {
-        OperatorError::domain(
-            "E407",
-            format!("{}: the series holds no step", side.display()),
-        )
-    })?;
+    let last = meta
+        .steps
+        .last()
+        .ok_or_else(|| OperatorError::domain("E407", format!("{}: the series holds no step", side.display())))?;
     let mut s = serde_json::Map::new();
     if let Some(m) = meta.material {
-        s.insert(
-            "material".into(),
-            json!({"lambda_kpa": m.lambda_kpa, "mu_kpa": m.mu_kpa}),
-        );
+        s.insert("material".into(), json!({"lambda_kpa": m.lambda_kpa, "mu_kpa": m.mu_kpa}));
     }
     let steps: Vec<serde_json::Value> = meta
         .steps
@@ -551,10 +414,7 @@ pub fn build_summary(
     let coapt: Vec<serde_json::Value> = meta
         .steps
         .iter()
-        .filter_map(|st| {
-            st.contact_area_mm2
-                .map(|a| json!({"step": st.step, "time_s": st.time, "area_mm2": a}))
-        })
+        .filter_map(|st| st.contact_area_mm2.map(|a| json!({"step": st.step, "time_s": st.time, "area_mm2": a})))
         .collect();
     s.insert("coaptation_area_over_time".into(), json!(coapt));
     let mut leaflets = serde_json::Map::new();
@@ -578,19 +438,11 @@ pub fn build_summary(
             let dir = stress_series.parent().unwrap_or(Path::new(""));
             let file = dir.join(&last.file);
             let grid = read_grid(&file).map_err(|e| OperatorError::file(&file, e))?;
-            let u = displacement_of(&grid).ok_or_else(|| {
-                OperatorError::domain(
-                    "E405",
-                    format!("{}: no displacement arrays", file.display()),
-                )
-            })?;
-            let reference: Vec<msml_geom::P3> =
-                grid.points.iter().zip(&u).map(|(p, d)| p - d).collect();
+            let u = displacement_of(&grid)
+                .ok_or_else(|| OperatorError::domain("E405", format!("{}: no displacement arrays", file.display())))?;
+            let reference: Vec<msml_geom::P3> = grid.points.iter().zip(&u).map(|(p, d)| p - d).collect();
             let (moved, worst) = displaced_landmarks(lm, &reference, &u).ok_or_else(|| {
-                OperatorError::domain(
-                    "E409",
-                    format!("{}: the result mesh has no points", file.display()),
-                )
+                OperatorError::domain("E409", format!("{}: the result mesh has no points", file.display()))
             })?;
             ann.insert("before".into(), PolygonMetrics::of(lm).to_json());
             ann.insert("after".into(), PolygonMetrics::of(&moved).to_json());
@@ -606,20 +458,15 @@ pub fn build_summary(
 
 /// `href` of `file` relative to `from` (the report's folder), when `file` lies below it.
 fn relative_href(file: &Path, from: &Path) -> Option<String> {
-    file.strip_prefix(from).ok().map(|r| {
-        r.components()
-            .map(|c| c.as_os_str().to_string_lossy().into_owned())
-            .collect::<Vec<_>>()
-            .join("/")
-    })
+    file.strip_prefix(from)
+        .ok()
+        .map(|r| r.components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect::<Vec<_>>().join("/"))
 }
 
 impl Operator for MvrReport {
     fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
         let series = ctx.input_path("stressSeries")?.to_path_buf();
-        let opt_json = |ctx: &TaskContext<'_>,
-                        port: &str|
-         -> Result<Option<serde_json::Value>, OperatorError> {
+        let opt_json = |ctx: &TaskContext<'_>, port: &str| -> Result<Option<serde_json::Value>, OperatorError> {
             match ctx.input_opt(port) {
                 Some(Value::File(p)) => read_json(p).map(Some),
                 Some(other) => Err(OperatorError::Input {
@@ -632,9 +479,7 @@ impl Operator for MvrReport {
         let analytics = opt_json(ctx, "annulusMetrics")?;
         let ring = opt_json(ctx, "ringMetrics")?;
         // Landmarks: listed in the analytics record, or from the annotated segmentation (VertexIDs 0..15).
-        let mut landmarks = analytics
-            .as_ref()
-            .and_then(crate::report::landmarks_from_json);
+        let mut landmarks = analytics.as_ref().and_then(crate::report::landmarks_from_json);
         if landmarks.is_none() {
             if let Some(Value::File(p)) = ctx.input_opt("segmentation") {
                 let ds = msml_geom::io::read(p).map_err(|e| OperatorError::file(p, e))?;
@@ -647,31 +492,22 @@ impl Operator for MvrReport {
                         })
                     }
                 };
-                let ids = surf
-                    .point_data
-                    .get("VertexIDs")
-                    .map(|a| a.values.to_f64_vec())
-                    .ok_or_else(|| {
-                        OperatorError::domain(
-                            "E410",
-                            format!("{}: no `VertexIDs` point array", p.display()),
-                        )
-                    })?;
+                let ids = surf.point_data.get("VertexIDs").map(|a| a.values.to_f64_vec()).ok_or_else(|| {
+                    OperatorError::domain("E410", format!("{}: no `VertexIDs` point array", p.display()))
+                })?;
                 let ids: Vec<i64> = ids.iter().map(|&x| x.round() as i64).collect();
                 landmarks = Some(crate::report::landmarks_from_vertex_ids(&surf.points, &ids).ok_or_else(|| {
-                    OperatorError::domain("E410", format!("{}: annulus landmarks 0..15 are not all present in `VertexIDs`", p.display()))
+                    OperatorError::domain(
+                        "E410",
+                        format!("{}: annulus landmarks 0..15 are not all present in `VertexIDs`", p.display()),
+                    )
                 })?);
             }
         }
         if analytics.is_some() && landmarks.is_none() {
             ctx.info("annulus landmarks unknown (no `annulus_landmarks_mm` in the analytics record, no `segmentation`): no after-repair annulus metrics");
         }
-        let summary = build_summary(
-            &series,
-            analytics.as_ref(),
-            ring.as_ref(),
-            landmarks.as_ref(),
-        )?;
+        let summary = build_summary(&series, analytics.as_ref(), ring.as_ref(), landmarks.as_ref())?;
         let sweep = match ctx.input_opt("sweepTable") {
             Some(Value::File(p)) => Some(crate::report::Table::parse_csv(
                 &std::fs::read_to_string(p).map_err(|e| OperatorError::file(p, e))?,
@@ -681,10 +517,7 @@ impl Operator for MvrReport {
         let out_dir = ctx.out_dir().to_path_buf();
         let mut figures = Vec::new();
         for (port, caption) in [
-            (
-                "atrialView",
-                "Deformed valve coloured by von Mises stress, seen from the atrium",
-            ),
+            ("atrialView", "Deformed valve coloured by von Mises stress, seen from the atrium"),
             ("sideView", "Side view"),
             ("timePlot", "Coaptation area and peak stress over time"),
         ] {
@@ -700,10 +533,7 @@ impl Operator for MvrReport {
                         name
                     }
                 };
-                figures.push(crate::report::Figure {
-                    caption: caption.into(),
-                    href,
-                });
+                figures.push(crate::report::Figure { caption: caption.into(), href });
             }
         }
         let html = crate::report::render_html(&summary, &figures, sweep.as_ref());
@@ -731,11 +561,8 @@ impl Operator for MvrReport {
                     })
                     .collect();
                 let p = ctx.output_path("report")?;
-                std::fs::write(
-                    &p,
-                    crate::report::render_html(&summary, &figs, sweep.as_ref()),
-                )
-                .map_err(|e| OperatorError::file(&p, e))?;
+                std::fs::write(&p, crate::report::render_html(&summary, &figs, sweep.as_ref()))
+                    .map_err(|e| OperatorError::file(&p, e))?;
             }
             None => ctx.set_output("report", Value::File(root_html)),
         }

@@ -121,18 +121,8 @@ pub struct ValvePicture<'a> {
 pub fn render_valve(pic: &ValvePicture<'_>, view: &View, width: usize, height: usize) -> Canvas {
     let mut canvas = Canvas::new(width, height, BG);
     let cam = Camera::looking(view.direction, view.up);
-    let proj_d: Vec<Vector3<f64>> = pic
-        .deformed
-        .points
-        .iter()
-        .map(|p| cam.project(p.coords))
-        .collect();
-    let proj_u: Vec<Vector3<f64>> = pic
-        .undeformed
-        .points
-        .iter()
-        .map(|p| cam.project(p.coords))
-        .collect();
+    let proj_d: Vec<Vector3<f64>> = pic.deformed.points.iter().map(|p| cam.project(p.coords)).collect();
+    let proj_u: Vec<Vector3<f64>> = pic.undeformed.points.iter().map(|p| cam.project(p.coords)).collect();
     let mut lo = [f64::INFINITY; 2];
     let mut hi = [f64::NEG_INFINITY; 2];
     for p in proj_d.iter().chain(&proj_u) {
@@ -142,12 +132,7 @@ pub fn render_valve(pic: &ValvePicture<'_>, view: &View, width: usize, height: u
     let bar_w = 190.0;
     let top = 90.0;
     let margin = 24.0;
-    let rect = (
-        margin,
-        top,
-        width as f64 - bar_w - 2.0 * margin,
-        height as f64 - top - margin - 60.0,
-    );
+    let rect = (margin, top, width as f64 - bar_w - 2.0 * margin, height as f64 - top - margin - 60.0);
     let vp = Viewport::fit(lo, hi, rect);
 
     // Undeformed silhouette: rasterise into a mask, then draw its border.
@@ -168,8 +153,7 @@ pub fn render_valve(pic: &ValvePicture<'_>, view: &View, width: usize, height: u
         }
         let shade = 0.45 + 0.55 * (n.dot(&view.direction.normalize()) / nn).abs();
         let v = t.map(|i| vp.to_pixel(proj_d[i as usize]));
-        let col =
-            t.map(|i| colormap((pic.scalars.get(i as usize).copied().unwrap_or(s0) - s0) / span));
+        let col = t.map(|i| colormap((pic.scalars.get(i as usize).copied().unwrap_or(s0) - s0) / span));
         canvas.triangle(v, col, shade);
     }
     // Border pixels of the undeformed silhouette, thickened to 2 px so they read at report size; drawn
@@ -209,25 +193,11 @@ pub fn render_valve(pic: &ValvePicture<'_>, view: &View, width: usize, height: u
     let cx = (rect.0 + rect.2 / 2.0) as i64;
     let lab_top = view.top_label.to_uppercase();
     let lab_bot = view.bottom_label.to_uppercase();
-    canvas.text(
-        cx - Canvas::text_width(&lab_top, 2) / 2,
-        66,
-        &lab_top,
-        LABEL,
-        2,
-    );
-    canvas.text(
-        cx - Canvas::text_width(&lab_bot, 2) / 2,
-        height as i64 - 74,
-        &lab_bot,
-        LABEL,
-        2,
-    );
+    canvas.text(cx - Canvas::text_width(&lab_top, 2) / 2, 66, &lab_top, LABEL, 2);
+    canvas.text(cx - Canvas::text_width(&lab_bot, 2) / 2, height as i64 - 74, &lab_bot, LABEL, 2);
     let legend_y = height as i64 - 30;
     canvas.fill_rect(margin as i64, legend_y + 6, 30, 3, OUTLINE);
-    let x = margin as i64
-        + 38
-        + canvas.text(margin as i64 + 38, legend_y, "undeformed outline", INK, 2);
+    let x = margin as i64 + 38 + canvas.text(margin as i64 + 38, legend_y, "undeformed outline", INK, 2);
     // Scale bar: 10 mm.
     let ten_mm = (10.0 * vp.scale()).round() as i64;
     let sx = x.max(margin as i64 + 330) + 30;
@@ -253,35 +223,14 @@ fn draw_colour_bar(c: &mut Canvas, x: i64, y: i64, h: i64, range: (f64, f64), la
         c.fill_rect(x, y + row, w, 1, [col[0] as u8, col[1] as u8, col[2] as u8]);
     }
     c.line(x as f64, y as f64, (x + w) as f64, y as f64, INK, 1);
-    c.line(
-        x as f64,
-        (y + h) as f64,
-        (x + w) as f64,
-        (y + h) as f64,
-        INK,
-        1,
-    );
+    c.line(x as f64, (y + h) as f64, (x + w) as f64, (y + h) as f64, INK, 1);
     c.line(x as f64, y as f64, x as f64, (y + h) as f64, INK, 1);
-    c.line(
-        (x + w) as f64,
-        y as f64,
-        (x + w) as f64,
-        (y + h) as f64,
-        INK,
-        1,
-    );
+    c.line((x + w) as f64, y as f64, (x + w) as f64, (y + h) as f64, INK, 1);
     let (lo, hi) = range;
     if hi > lo {
         for t in nice_ticks(lo, hi, 6) {
             let yy = y + ((1.0 - (t - lo) / (hi - lo)) * (h - 1) as f64).round() as i64;
-            c.line(
-                (x + w) as f64,
-                yy as f64,
-                (x + w + 6) as f64,
-                yy as f64,
-                INK,
-                1,
-            );
+            c.line((x + w) as f64, yy as f64, (x + w + 6) as f64, yy as f64, INK, 1);
             c.text(x + w + 10, yy - 8, &format_tick(t), INK, 2);
         }
     }
@@ -314,13 +263,7 @@ pub struct Panel<'a> {
 }
 
 /// Stacked panels sharing the x axis (`x_label` with units).
-pub fn plot_panels(
-    title: &str,
-    x_label: &str,
-    panels: &[Panel<'_>],
-    width: usize,
-    height: usize,
-) -> Canvas {
+pub fn plot_panels(title: &str, x_label: &str, panels: &[Panel<'_>], width: usize, height: usize) -> Canvas {
     let mut c = Canvas::new(width, height, BG);
     c.text(20, 12, title, INK, 2);
     let n = panels.len().max(1) as i64;
@@ -365,35 +308,16 @@ pub fn plot_panels(
             let yy = ty(t);
             c.line(left as f64, yy, (left + w) as f64, yy, [225, 225, 225], 1);
             let s = format_tick(t);
-            c.text(
-                left - 8 - Canvas::text_width(&s, 2),
-                yy as i64 - 8,
-                &s,
-                INK,
-                2,
-            );
+            c.text(left - 8 - Canvas::text_width(&s, 2), yy as i64 - 8, &s, INK, 2);
         }
         for t in nice_ticks(x0, x1, 8) {
             let xx = tx(t);
             c.line(xx, (py + h) as f64, xx, (py + h + 5) as f64, INK, 1);
             let s = format_tick(t);
-            c.text(
-                xx as i64 - Canvas::text_width(&s, 2) / 2,
-                py + h + 9,
-                &s,
-                INK,
-                2,
-            );
+            c.text(xx as i64 - Canvas::text_width(&s, 2) / 2, py + h + 9, &s, INK, 2);
         }
         c.line(left as f64, py as f64, left as f64, (py + h) as f64, INK, 1);
-        c.line(
-            left as f64,
-            (py + h) as f64,
-            (left + w) as f64,
-            (py + h) as f64,
-            INK,
-            1,
-        );
+        c.line(left as f64, (py + h) as f64, (left + w) as f64, (py + h) as f64, INK, 1);
         c.text(left + 6, py - 6, p.y_label, INK, 2);
         let mut lx = left + w - 10;
         for cv in p.curves.iter().rev() {
@@ -415,13 +339,7 @@ pub fn plot_panels(
         }
     }
     let s = x_label;
-    c.text(
-        left + (width as i64 - left - right) / 2 - Canvas::text_width(s, 2) / 2,
-        height as i64 - 22,
-        s,
-        INK,
-        2,
-    );
+    c.text(left + (width as i64 - left - right) / 2 - Canvas::text_width(s, 2) / 2, height as i64 - 22, s, INK, 2);
     c
 }
 
@@ -459,14 +377,8 @@ mod tests {
             ],
             triangles: vec![[0, 1, 2], [1, 3, 2]],
         };
-        let moved = DrawMesh {
-            points: mesh
-                .points
-                .iter()
-                .map(|p| p + V3::new(2.0, 0.0, 0.0))
-                .collect(),
-            ..mesh.clone()
-        };
+        let moved =
+            DrawMesh { points: mesh.points.iter().map(|p| p + V3::new(2.0, 0.0, 0.0)).collect(), ..mesh.clone() };
         let scalars = [0.0, 50.0, 50.0, 100.0];
         let pic = ValvePicture {
             deformed: &moved,
@@ -478,34 +390,21 @@ mod tests {
         };
         let views = standard_views(V3::z(), V3::y());
         let c = render_valve(&pic, &views[0], 400, 300);
-        let red = c
-            .pixels
-            .iter()
-            .filter(|p| p[0] > 150 && p[1] < 120 && p[2] < 120)
-            .count();
+        let red = c.pixels.iter().filter(|p| p[0] > 150 && p[1] < 120 && p[2] < 120).count();
         let blue = c.pixels.iter().filter(|p| p[2] > 120 && p[0] < 90).count();
         let grey = c.pixels.iter().filter(|p| **p == OUTLINE).count();
-        assert!(
-            red > 50 && blue > 50 && grey > 20,
-            "red {red} blue {blue} grey {grey}"
-        );
+        assert!(red > 50 && blue > 50 && grey > 20, "red {red} blue {blue} grey {grey}");
     }
 
     #[test]
     fn plot_draws_curves() {
-        let pts: Vec<(f64, f64)> = (0..20)
-            .map(|i| (i as f64 * 0.25, (i as f64).sqrt()))
-            .collect();
+        let pts: Vec<(f64, f64)> = (0..20).map(|i| (i as f64 * 0.25, (i as f64).sqrt())).collect();
         let c = plot_panels(
             "t",
             "time [s]",
             &[Panel {
                 y_label: "area [mm2]",
-                curves: vec![Curve {
-                    label: "coaptation",
-                    colour: [200, 0, 0],
-                    points: &pts,
-                }],
+                curves: vec![Curve { label: "coaptation", colour: [200, 0, 0], points: &pts }],
             }],
             600,
             300,

@@ -71,15 +71,7 @@ pub fn displacement_of(grid: &UnstructuredGrid) -> Option<Vec<V3>> {
         let n = grid.points.len();
         if a.tuples() == n && b.tuples() == n && c.tuples() == n {
             return Some(
-                (0..n)
-                    .map(|i| {
-                        V3::new(
-                            a.values.get_f64(i),
-                            b.values.get_f64(i),
-                            c.values.get_f64(i),
-                        )
-                    })
-                    .collect(),
+                (0..n).map(|i| V3::new(a.values.get_f64(i), b.values.get_f64(i), c.values.get_f64(i))).collect(),
             );
         }
     }
@@ -89,13 +81,7 @@ pub fn displacement_of(grid: &UnstructuredGrid) -> Option<Vec<V3>> {
     }
     Some(
         (0..grid.points.len())
-            .map(|i| {
-                V3::new(
-                    d.values.get_f64(3 * i),
-                    d.values.get_f64(3 * i + 1),
-                    d.values.get_f64(3 * i + 2),
-                )
-            })
+            .map(|i| V3::new(d.values.get_f64(3 * i), d.values.get_f64(3 * i + 1), d.values.get_f64(3 * i + 2)))
             .collect(),
     )
 }
@@ -118,48 +104,25 @@ pub fn deformed_with_stress(
     lame: Lame,
     file: &str,
 ) -> Result<(UnstructuredGrid, StepStats), PostError> {
-    let field = compute_stress(grid, u, lame).map_err(|source| PostError::Stress {
-        file: file.into(),
-        source,
-    })?;
+    let field = compute_stress(grid, u, lame).map_err(|source| PostError::Stress { file: file.into(), source })?;
     let mut out = grid.clone();
-    out.points = grid
-        .points
-        .iter()
-        .zip(u)
-        .map(|(p, d)| P3::from(p.coords + d))
-        .collect();
+    out.points = grid.points.iter().zip(u).map(|(p, d)| P3::from(p.coords + d)).collect();
     let mut pd = Attributes::default();
     for a in &grid.point_data.arrays {
-        if !matches!(
-            a.name.as_str(),
-            "u0" | "u1" | "u2" | "displacement" | "vonMises" | "maxPrincipal"
-        ) {
+        if !matches!(a.name.as_str(), "u0" | "u1" | "u2" | "displacement" | "vonMises" | "maxPrincipal") {
             pd.arrays.push(a.clone());
         }
     }
     for k in 0..3 {
-        pd.set(DataArray::float64(
-            format!("u{k}"),
-            u.iter().map(|d| d[k]).collect(),
-        ));
+        pd.set(DataArray::float64(format!("u{k}"), u.iter().map(|d| d[k]).collect()));
     }
     pd.set(DataArray::vectors("displacement", u));
-    pd.set(DataArray::float64(
-        "vonMises",
-        field.point_von_mises.clone(),
-    ));
-    pd.set(DataArray::float64(
-        "maxPrincipal",
-        field.point_max_principal.clone(),
-    ));
+    pd.set(DataArray::float64("vonMises", field.point_von_mises.clone()));
+    pd.set(DataArray::float64("maxPrincipal", field.point_max_principal.clone()));
     out.point_data = pd;
     let mut cd = grid.cell_data.clone();
     cd.set(DataArray::float64("vonMises", field.cell_von_mises.clone()));
-    cd.set(DataArray::float64(
-        "maxPrincipal",
-        field.cell_max_principal.clone(),
-    ));
+    cd.set(DataArray::float64("maxPrincipal", field.cell_max_principal.clone()));
     // The original's array name, so scripts written for it keep working.
     cd.set(DataArray::new(
         format!("vonMisesStress_forMV_lambda{}_mu{}", lame.lambda, lame.mu),
@@ -171,19 +134,13 @@ pub fn deformed_with_stress(
     // Figures over points that belong to a volume cell.
     let mut in_volume = vec![false; grid.points.len()];
     for c in 0..grid.num_cells() {
-        if matches!(
-            grid.kinds[c],
-            msml_geom::CellKind::Tetra | msml_geom::CellKind::QuadraticTetra
-        ) {
+        if matches!(grid.kinds[c], msml_geom::CellKind::Tetra | msml_geom::CellKind::QuadraticTetra) {
             for &i in grid.cell(c) {
                 in_volume[i as usize] = true;
             }
         }
     }
-    let vm: Vec<f64> = (0..grid.points.len())
-        .filter(|&i| in_volume[i])
-        .map(|i| field.point_von_mises[i])
-        .collect();
+    let vm: Vec<f64> = (0..grid.points.len()).filter(|&i| in_volume[i]).map(|i| field.point_von_mises[i]).collect();
     let mut leaflets = Vec::new();
     if let Some(lid) = grid.point_data.get("LeafletId") {
         for id in [17i64, 18] {
@@ -213,8 +170,7 @@ pub fn deformed_with_stress(
 pub fn process_file(input: &Path, output: &Path, lame: Lame) -> Result<StepStats, PostError> {
     let grid = read_grid(input)?;
     let name = input.display().to_string();
-    let u =
-        displacement_of(&grid).ok_or_else(|| PostError::NoDisplacement { file: name.clone() })?;
+    let u = displacement_of(&grid).ok_or_else(|| PostError::NoDisplacement { file: name.clone() })?;
     let (out, stats) = deformed_with_stress(&grid, &u, lame, &name)?;
     write_grid(output, &out, &WriteOptions::default())?;
     Ok(stats)

@@ -26,12 +26,7 @@ pub struct Canvas {
 impl Canvas {
     /// A canvas filled with `background`.
     pub fn new(width: usize, height: usize, background: Rgb) -> Canvas {
-        Canvas {
-            width,
-            height,
-            pixels: vec![background; width * height],
-            depth: vec![f64::INFINITY; width * height],
-        }
+        Canvas { width, height, pixels: vec![background; width * height], depth: vec![f64::INFINITY; width * height] }
     }
 
     /// Set one pixel (ignores out-of-range coordinates).
@@ -46,9 +41,7 @@ impl Canvas {
         if x >= 0 && y >= 0 && (x as usize) < self.width && (y as usize) < self.height {
             let p = &mut self.pixels[y as usize * self.width + x as usize];
             for k in 0..3 {
-                p[k] = (p[k] as f64 * (1.0 - a) + c[k] as f64 * a)
-                    .round()
-                    .clamp(0.0, 255.0) as u8;
+                p[k] = (p[k] as f64 * (1.0 - a) + c[k] as f64 * a).round().clamp(0.0, 255.0) as u8;
             }
         }
     }
@@ -97,10 +90,7 @@ impl Canvas {
     pub fn text(&mut self, x: i64, y: i64, s: &str, c: Rgb, scale: i64) -> i64 {
         let mut cx = x;
         for ch in s.chars() {
-            let glyph = font8x8::BASIC_FONTS
-                .get(ch)
-                .or_else(|| font8x8::LATIN_FONTS.get(ch))
-                .unwrap_or([0; 8]);
+            let glyph = font8x8::BASIC_FONTS.get(ch).or_else(|| font8x8::LATIN_FONTS.get(ch)).unwrap_or([0; 8]);
             for (row, bits) in glyph.iter().enumerate() {
                 for col in 0..8 {
                     if bits & (1 << col) != 0 {
@@ -121,32 +111,12 @@ impl Canvas {
     /// Rasterise a triangle given in screen coordinates (x, y, depth) with per-vertex colours; nearer (smaller
     /// depth) wins. `shade` multiplies the colour.
     pub fn triangle(&mut self, v: [[f64; 3]; 3], col: [[f64; 3]; 3], shade: f64) {
-        let min_x = v
-            .iter()
-            .map(|p| p[0])
-            .fold(f64::INFINITY, f64::min)
-            .floor()
-            .max(0.0) as i64;
-        let max_x = v
-            .iter()
-            .map(|p| p[0])
-            .fold(f64::NEG_INFINITY, f64::max)
-            .ceil()
-            .min(self.width as f64 - 1.0) as i64;
-        let min_y = v
-            .iter()
-            .map(|p| p[1])
-            .fold(f64::INFINITY, f64::min)
-            .floor()
-            .max(0.0) as i64;
-        let max_y = v
-            .iter()
-            .map(|p| p[1])
-            .fold(f64::NEG_INFINITY, f64::max)
-            .ceil()
-            .min(self.height as f64 - 1.0) as i64;
-        let area =
-            (v[1][0] - v[0][0]) * (v[2][1] - v[0][1]) - (v[2][0] - v[0][0]) * (v[1][1] - v[0][1]);
+        let min_x = v.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min).floor().max(0.0) as i64;
+        let max_x = v.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max).ceil().min(self.width as f64 - 1.0) as i64;
+        let min_y = v.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min).floor().max(0.0) as i64;
+        let max_y =
+            v.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max).ceil().min(self.height as f64 - 1.0) as i64;
+        let area = (v[1][0] - v[0][0]) * (v[2][1] - v[0][1]) - (v[2][0] - v[0][0]) * (v[1][1] - v[0][1]);
         if area.abs() < 1e-12 {
             return;
         }
@@ -165,9 +135,8 @@ impl Canvas {
                     self.depth[idx] = z;
                     let mut c = [0u8; 3];
                     for k in 0..3 {
-                        c[k] = ((w0 * col[0][k] + w1 * col[1][k] + w2 * col[2][k]) * shade)
-                            .round()
-                            .clamp(0.0, 255.0) as u8;
+                        c[k] = ((w0 * col[0][k] + w1 * col[1][k] + w2 * col[2][k]) * shade).round().clamp(0.0, 255.0)
+                            as u8;
                     }
                     self.pixels[idx] = c;
                 }
@@ -211,21 +180,13 @@ pub fn colormap(t: f64) -> [f64; 3] {
         (0.8, [250.0, 170.0, 30.0]),
         (1.0, [200.0, 20.0, 20.0]),
     ];
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
     for w in STOPS.windows(2) {
         let (t0, c0) = w[0];
         let (t1, c1) = w[1];
         if t <= t1 {
             let f = (t - t0) / (t1 - t0);
-            return [
-                c0[0] + f * (c1[0] - c0[0]),
-                c0[1] + f * (c1[1] - c0[1]),
-                c0[2] + f * (c1[2] - c0[2]),
-            ];
+            return [c0[0] + f * (c1[0] - c0[0]), c0[1] + f * (c1[1] - c0[1]), c0[2] + f * (c1[2] - c0[2])];
         }
     }
     STOPS[5].1
@@ -252,9 +213,7 @@ impl Camera {
         let u = u.normalize();
         let r = d.cross(&u).normalize();
         // r = d × u makes (r, u, −d) right-handed: the eye looks along d, x to the right, y up.
-        Camera {
-            basis: Matrix3::from_rows(&[r.transpose(), u.transpose(), d.transpose()]),
-        }
+        Camera { basis: Matrix3::from_rows(&[r.transpose(), u.transpose(), d.transpose()]) }
     }
     /// Camera coordinates (right, up, depth) of a point.
     pub fn project(&self, p: Vector3<f64>) -> Vector3<f64> {
@@ -279,21 +238,11 @@ impl Viewport {
         let sx = w / (max[0] - min[0]).max(1e-9);
         let sy = h / (max[1] - min[1]).max(1e-9);
         let scale = sx.min(sy);
-        Viewport {
-            scale,
-            cx: 0.5 * (min[0] + max[0]),
-            cy: 0.5 * (min[1] + max[1]),
-            px: x0 + 0.5 * w,
-            py: y0 + 0.5 * h,
-        }
+        Viewport { scale, cx: 0.5 * (min[0] + max[0]), cy: 0.5 * (min[1] + max[1]), px: x0 + 0.5 * w, py: y0 + 0.5 * h }
     }
     /// Pixel coordinates (x right, y down) of camera coordinates.
     pub fn to_pixel(&self, c: Vector3<f64>) -> [f64; 3] {
-        [
-            self.px + (c.x - self.cx) * self.scale,
-            self.py - (c.y - self.cy) * self.scale,
-            c.z,
-        ]
+        [self.px + (c.x - self.cx) * self.scale, self.py - (c.y - self.cy) * self.scale, c.z]
     }
     /// Pixels per model unit.
     pub fn scale(&self) -> f64 {
@@ -308,11 +257,7 @@ pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     }
     let raw = (hi - lo) / n.max(1) as f64;
     let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|m| m * mag)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * mag);
+    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * mag).find(|s| *s >= raw).unwrap_or(10.0 * mag);
     let mut t = (lo / step).ceil() * step;
     let mut out = Vec::new();
     while t <= hi + step * 1e-9 {
@@ -346,21 +291,9 @@ mod tests {
     #[test]
     fn triangle_fills_and_depth_orders() {
         let mut c = Canvas::new(20, 20, [255, 255, 255]);
-        c.triangle(
-            [[0.0, 0.0, 1.0], [20.0, 0.0, 1.0], [0.0, 20.0, 1.0]],
-            [[255.0, 0.0, 0.0]; 3],
-            1.0,
-        );
-        c.triangle(
-            [[0.0, 0.0, 0.5], [20.0, 0.0, 0.5], [0.0, 20.0, 0.5]],
-            [[0.0, 0.0, 255.0]; 3],
-            1.0,
-        );
-        c.triangle(
-            [[0.0, 0.0, 2.0], [20.0, 0.0, 2.0], [0.0, 20.0, 2.0]],
-            [[0.0, 255.0, 0.0]; 3],
-            1.0,
-        );
+        c.triangle([[0.0, 0.0, 1.0], [20.0, 0.0, 1.0], [0.0, 20.0, 1.0]], [[255.0, 0.0, 0.0]; 3], 1.0);
+        c.triangle([[0.0, 0.0, 0.5], [20.0, 0.0, 0.5], [0.0, 20.0, 0.5]], [[0.0, 0.0, 255.0]; 3], 1.0);
+        c.triangle([[0.0, 0.0, 2.0], [20.0, 0.0, 2.0], [0.0, 20.0, 2.0]], [[0.0, 255.0, 0.0]; 3], 1.0);
         assert_eq!(c.pixels[2 * 20 + 2], [0, 0, 255]);
         assert_eq!(c.pixels[19 * 20 + 19], [255, 255, 255]);
         assert!(c.covered(2, 2) && !c.covered(19, 19));
@@ -381,10 +314,7 @@ mod tests {
 
     #[test]
     fn ticks_are_nice() {
-        assert_eq!(
-            nice_ticks(0.0, 100.0, 5),
-            vec![0.0, 20.0, 40.0, 60.0, 80.0, 100.0]
-        );
+        assert_eq!(nice_ticks(0.0, 100.0, 5), vec![0.0, 20.0, 40.0, 60.0, 80.0, 100.0]);
         assert_eq!(nice_ticks(0.0, 1.0, 2), vec![0.0, 0.5, 1.0]);
         let t = nice_ticks(3.2, 47.0, 5);
         assert_eq!(t, vec![10.0, 20.0, 30.0, 40.0]);
@@ -398,9 +328,7 @@ mod tests {
         // Looking down −z from above (atrial view): x to the right, y up.
         let cam = Camera::looking(Vector3::new(0.0, 0.0, -1.0), Vector3::y());
         let p = cam.project(Vector3::new(1.0, 2.0, 3.0));
-        assert!(
-            (p.x - 1.0).abs() < 1e-12 && (p.y - 2.0).abs() < 1e-12 && (p.z + 3.0).abs() < 1e-12
-        );
+        assert!((p.x - 1.0).abs() < 1e-12 && (p.y - 2.0).abs() < 1e-12 && (p.z + 3.0).abs() < 1e-12);
         assert!((colormap(0.0)[2] - 160.0).abs() < 1e-9 && (colormap(1.0)[0] - 200.0).abs() < 1e-9);
     }
 }

@@ -48,11 +48,7 @@ impl PolygonMetrics {
             perimeter += (p[j] - p[i]).norm();
             area += (p[i].coords - c).cross(&(p[j].coords - c)) * 0.5;
         }
-        let n = if area.norm() > 0.0 {
-            area.normalize()
-        } else {
-            V3::z()
-        };
+        let n = if area.norm() > 0.0 { area.normalize() } else { V3::z() };
         let h: Vec<f64> = p.iter().map(|q| (q.coords - c).dot(&n)).collect();
         let hmax = h.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         let hmin = h.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -95,11 +91,7 @@ pub fn nearest_point(points: &[P3], q: &P3) -> Option<usize> {
 
 /// Landmarks moved with the displacement: `reference` are the undeformed mesh nodes, `u` their displacement.
 /// Returns the moved landmarks and the largest landmark-to-node distance \[mm\] (how well the mesh resolves them).
-pub fn displaced_landmarks(
-    lm: &[P3; N_LANDMARKS],
-    reference: &[P3],
-    u: &[V3],
-) -> Option<([P3; N_LANDMARKS], f64)> {
+pub fn displaced_landmarks(lm: &[P3; N_LANDMARKS], reference: &[P3], u: &[V3]) -> Option<([P3; N_LANDMARKS], f64)> {
     let mut out = *lm;
     let mut worst: f64 = 0.0;
     for (k, q) in lm.iter().enumerate() {
@@ -150,10 +142,7 @@ pub fn landmarks_from_json(v: &Json) -> Option<[P3; N_LANDMARKS]> {
 
 /// HTML-escape text.
 pub fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
 fn fmt_num(v: &Json) -> String {
@@ -189,16 +178,9 @@ impl Table {
     /// Parse simple comma-separated text (no quoting: the sweep writes numbers and plain names).
     pub fn parse_csv(text: &str) -> Table {
         let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-        let split = |l: &str| {
-            l.split(',')
-                .map(|c| c.trim().to_string())
-                .collect::<Vec<_>>()
-        };
+        let split = |l: &str| l.split(',').map(|c| c.trim().to_string()).collect::<Vec<_>>();
         let header = lines.next().map(split).unwrap_or_default();
-        Table {
-            header,
-            rows: lines.map(split).collect(),
-        }
+        Table { header, rows: lines.map(split).collect() }
     }
 }
 
@@ -268,25 +250,14 @@ pub fn render_html(summary: &Json, figures: &[Figure], sweep: Option<&Table>) ->
             fmt_num(&s["step"]),
             fmt_num(&s["time_s"])
         );
-        let mut rows = vec![vec![
-            "whole valve".to_string(),
-            fmt_num(&s["max_von_mises_kpa"]),
-            fmt_num(&s["p95_von_mises_kpa"]),
-        ]];
+        let mut rows =
+            vec![vec!["whole valve".to_string(), fmt_num(&s["max_von_mises_kpa"]), fmt_num(&s["p95_von_mises_kpa"])]];
         if let Some(Json::Object(l)) = s.get("leaflets") {
             for (name, v) in l {
-                rows.push(vec![
-                    escape(name),
-                    fmt_num(&v["max_von_mises_kpa"]),
-                    fmt_num(&v["p95_von_mises_kpa"]),
-                ]);
+                rows.push(vec![escape(name), fmt_num(&v["max_von_mises_kpa"]), fmt_num(&v["p95_von_mises_kpa"])]);
             }
         }
-        html_table(
-            &mut h,
-            &["region", "max [kPa]", "95th percentile [kPa]"],
-            &rows,
-        );
+        html_table(&mut h, &["region", "max [kPa]", "95th percentile [kPa]"], &rows);
     }
     if let Some(a) = summary.get("annulus") {
         h.push_str("<h2>Annulus before and after the repair</h2>\n");
@@ -304,22 +275,19 @@ pub fn render_html(summary: &Json, figures: &[Figure], sweep: Option<&Table>) ->
                 vec![
                     escape(k),
                     fmt_num(
-                        a.get("before")
-                            .or_else(|| a.get("analytics"))
-                            .and_then(|b| b.get(*k))
-                            .unwrap_or(&Json::Null),
+                        a.get("before").or_else(|| a.get("analytics")).and_then(|b| b.get(*k)).unwrap_or(&Json::Null),
                     ),
-                    fmt_num(
-                        a.get("after")
-                            .and_then(|b| b.get(*k))
-                            .unwrap_or(&Json::Null),
-                    ),
+                    fmt_num(a.get("after").and_then(|b| b.get(*k)).unwrap_or(&Json::Null)),
                 ]
             })
             .collect();
         html_table(&mut h, &["metric", "before", "after (last step)"], &rows);
         if let Some(d) = a.get("landmark_to_node_max_mm") {
-            let _ = writeln!(h, "<p class=\"note\">Landmarks follow their nearest mesh node (largest distance {} mm).</p>", fmt_num(d));
+            let _ = writeln!(
+                h,
+                "<p class=\"note\">Landmarks follow their nearest mesh node (largest distance {} mm).</p>",
+                fmt_num(d)
+            );
         }
     }
     if let Some(r) = summary.get("ring") {
@@ -358,25 +326,14 @@ pub fn render_html(summary: &Json, figures: &[Figure], sweep: Option<&Table>) ->
             .collect();
         html_table(
             &mut h,
-            &[
-                "step",
-                "time [s]",
-                "coaptation area [mm²]",
-                "max vM [kPa]",
-                "p95 vM [kPa]",
-                "max |u| [mm]",
-            ],
+            &["step", "time [s]", "coaptation area [mm²]", "max vM [kPa]", "p95 vM [kPa]", "max |u| [mm]"],
             &rows,
         );
     }
     if let Some(t) = sweep {
         h.push_str("<h2>Ring-size sweep</h2>\n");
         let hr: Vec<&str> = t.header.iter().map(String::as_str).collect();
-        let rows: Vec<Vec<String>> = t
-            .rows
-            .iter()
-            .map(|r| r.iter().map(|c| escape(c)).collect())
-            .collect();
+        let rows: Vec<Vec<String>> = t.rows.iter().map(|r| r.iter().map(|c| escape(c)).collect()).collect();
         html_table(&mut h, &hr, &rows);
     }
     h.push_str("</body>\n</html>\n");
@@ -432,31 +389,19 @@ mod tests {
         assert!((m.perimeter_mm - 16.0 * s).abs() < 1e-9);
         let area = 0.5 * 16.0 * 400.0 * (std::f64::consts::TAU / 16.0).sin();
         assert!((m.projected_area_mm2 - area).abs() < 1e-9);
-        assert!(
-            (m.ap_diameter_mm - 40.0).abs() < 1e-12
-                && (m.commissural_diameter_mm - 40.0).abs() < 1e-12
-        );
+        assert!((m.ap_diameter_mm - 40.0).abs() < 1e-12 && (m.commissural_diameter_mm - 40.0).abs() < 1e-12);
         assert!((m.sphericity_index - 1.0).abs() < 1e-12 && m.saddle_height_mm.abs() < 1e-12);
         // A saddle of amplitude 3 mm: height 6 mm, projected area unchanged.
         let s = PolygonMetrics::of(&circle(20.0, 3.0));
-        assert!(
-            (s.saddle_height_mm - 6.0).abs() < 1e-9 && (s.projected_area_mm2 - area).abs() < 1e-9
-        );
+        assert!((s.saddle_height_mm - 6.0).abs() < 1e-9 && (s.projected_area_mm2 - area).abs() < 1e-9);
     }
 
     #[test]
     fn landmarks_follow_nearest_node() {
         let lm = circle(10.0, 0.0);
         // Nodes slightly off the landmarks, uniformly displaced by (0, 0, 2) and scaled radially by 0.9.
-        let nodes: Vec<P3> = lm
-            .iter()
-            .map(|p| p + V3::new(0.01, 0.0, 0.0))
-            .chain([P3::origin()])
-            .collect();
-        let u: Vec<V3> = nodes
-            .iter()
-            .map(|p| V3::new(-0.1 * p.x, -0.1 * p.y, 2.0))
-            .collect();
+        let nodes: Vec<P3> = lm.iter().map(|p| p + V3::new(0.01, 0.0, 0.0)).chain([P3::origin()]).collect();
+        let u: Vec<V3> = nodes.iter().map(|p| V3::new(-0.1 * p.x, -0.1 * p.y, 2.0)).collect();
         let (moved, worst) = displaced_landmarks(&lm, &nodes, &u).unwrap();
         assert!((worst - 0.01).abs() < 1e-12);
         let before = PolygonMetrics::of(&lm);
@@ -484,27 +429,15 @@ mod tests {
         let s = json!({"stress_last_step": {"step": 3, "time_s": 0.15, "max_von_mises_kpa": 12.5, "p95_von_mises_kpa": 3.25,
             "leaflets": {"anterior": {"max_von_mises_kpa": 1.0, "p95_von_mises_kpa": 0.5}}}});
         let t = Table::parse_csv("ring_size,peak_kpa\n28,10.5\n30,<b>\n");
-        let h = render_html(
-            &s,
-            &[Figure {
-                caption: "atrial view".into(),
-                href: "a b/atrial.png".into(),
-            }],
-            Some(&t),
-        );
+        let h = render_html(&s, &[Figure { caption: "atrial view".into(), href: "a b/atrial.png".into() }], Some(&t));
         assert!(h.contains("<img src=\"a b/atrial.png\""));
-        assert!(
-            h.contains("<td>12.5</td>") && h.contains("<td>3.250</td>") && h.contains("&lt;b&gt;")
-        );
+        assert!(h.contains("<td>12.5</td>") && h.contains("<td>3.250</td>") && h.contains("&lt;b&gt;"));
         assert!(!h.contains("http://") && !h.contains("https://") && !h.contains("<script"));
     }
 
     #[test]
     fn pretty_json_sorts_keys() {
         let v = json!({"b": 1, "a": {"d": 2, "c": 3}});
-        assert_eq!(
-            to_pretty(&v),
-            "{\n  \"a\": {\n    \"c\": 3,\n    \"d\": 2\n  },\n  \"b\": 1\n}\n"
-        );
+        assert_eq!(to_pretty(&v), "{\n  \"a\": {\n    \"c\": 3,\n    \"d\": 2\n  },\n  \"b\": 1\n}\n");
     }
 }

@@ -47,11 +47,7 @@ pub struct Report {
 /// The trailing number of a file stem (`a_Tstep.0045` → 45; the `.pvtu`/`.vtu` extension is removed first).
 pub fn trailing_number(name: &str) -> Option<u32> {
     let stem = name.trim_end_matches(".pvtu").trim_end_matches(".vtu");
-    let digits: String = stem
-        .chars()
-        .rev()
-        .take_while(|c| c.is_ascii_digit())
-        .collect();
+    let digits: String = stem.chars().rev().take_while(|c| c.is_ascii_digit()).collect();
     if digits.is_empty() {
         return None;
     }
@@ -60,10 +56,7 @@ pub fn trailing_number(name: &str) -> Option<u32> {
 
 /// The result files of `dir` in step order (see the module doc for the rules).
 pub fn result_files(dir: &Path) -> Result<Vec<PathBuf>, PostError> {
-    let io = |e: std::io::Error| PostError::Io {
-        path: dir.display().to_string(),
-        message: e.to_string(),
-    };
+    let io = |e: std::io::Error| PostError::Io { path: dir.display().to_string(), message: e.to_string() };
     let mut vtu = Vec::new();
     let mut pvtu = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io)? {
@@ -79,11 +72,7 @@ pub fn result_files(dir: &Path) -> Result<Vec<PathBuf>, PostError> {
         }
     }
     let mut names = if pvtu.is_empty() { vtu } else { pvtu };
-    names.sort_by(|a, b| {
-        trailing_number(a)
-            .cmp(&trailing_number(b))
-            .then_with(|| a.cmp(b))
-    });
+    names.sort_by(|a, b| trailing_number(a).cmp(&trailing_number(b)).then_with(|| a.cmp(b)));
     Ok(names.into_iter().map(|n| dir.join(n)).collect())
 }
 
@@ -92,71 +81,41 @@ fn sidecar_in(dir: &Path) -> Option<(PathBuf, SeriesIndex)> {
     let mut names: Vec<PathBuf> = std::fs::read_dir(dir)
         .ok()?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.file_name()
-                .is_some_and(|n| n.to_string_lossy().ends_with(".series.json"))
-        })
+        .filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().ends_with(".series.json")))
         .collect();
     names.sort();
-    names.into_iter().find_map(|p| {
-        SeriesIndex::read(&p)
-            .ok()
-            .filter(|s| s.material.is_some())
-            .map(|s| (p, s))
-    })
+    names.into_iter().find_map(|p| SeriesIndex::read(&p).ok().filter(|s| s.material.is_some()).map(|s| (p, s)))
 }
 
 /// Post-process every result file of `dir` into `out` with material `lame` (or the sidecar's).
 pub fn post_folder(dir: &Path, out: &Path, lame: Option<Lame>) -> Result<Report, PostError> {
     let files = result_files(dir)?;
     if files.is_empty() {
-        return Err(PostError::NoResults {
-            dir: dir.display().to_string(),
-        });
+        return Err(PostError::NoResults { dir: dir.display().to_string() });
     }
     let sidecar = sidecar_in(dir);
     let (lame, material_source) = match (lame, &sidecar) {
         (Some(l), _) => (l, "arguments".to_string()),
         (None, Some((p, s))) => {
             let m = s.material.expect("filtered on material");
-            (
-                Lame {
-                    lambda: m.lambda_kpa,
-                    mu: m.mu_kpa,
-                },
-                p.display().to_string(),
-            )
+            (Lame { lambda: m.lambda_kpa, mu: m.mu_kpa }, p.display().to_string())
         }
-        (None, None) => {
-            return Err(PostError::NoMaterial {
-                dir: dir.display().to_string(),
-            })
-        }
+        (None, None) => return Err(PostError::NoMaterial { dir: dir.display().to_string() }),
     };
-    std::fs::create_dir_all(out).map_err(|e| PostError::Io {
-        path: out.display().to_string(),
-        message: e.to_string(),
-    })?;
+    std::fs::create_dir_all(out)
+        .map_err(|e| PostError::Io { path: out.display().to_string(), message: e.to_string() })?;
     let mut steps = Vec::new();
     let mut meta = SeriesIndex {
-        material: Some(SeriesMaterial {
-            lambda_kpa: lame.lambda,
-            mu_kpa: lame.mu,
-        }),
+        material: Some(SeriesMaterial { lambda_kpa: lame.lambda, mu_kpa: lame.mu }),
         ..Default::default()
     };
     for (pos, input) in files.iter().enumerate() {
-        let name = input
-            .file_name()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        let name = input.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let stem = name.trim_end_matches(".pvtu").trim_end_matches(".vtu");
         let output = out.join(format!("{stem}_vonMises.vtu"));
         let stats = process_file(input, &output, lame)?;
         let step = trailing_number(&name).unwrap_or(pos as u32);
-        let src = sidecar
-            .as_ref()
-            .and_then(|(_, s)| s.steps.iter().find(|st| st.file.ends_with(&name)).cloned());
+        let src = sidecar.as_ref().and_then(|(_, s)| s.steps.iter().find(|st| st.file.ends_with(&name)).cloned());
         let time = src.as_ref().map(|s| s.time).unwrap_or(step as f64);
         meta.steps.push(SeriesStep {
             step,
@@ -169,19 +128,12 @@ pub fn post_folder(dir: &Path, out: &Path, lame: Option<Lame>) -> Result<Report,
             p95_von_mises_kpa: Some(stats.p95_von_mises_kpa),
             leaflets: stats.leaflets.clone(),
         });
-        steps.push(ProcessedStep {
-            step,
-            time,
-            input: input.clone(),
-            output,
-            stats,
-        });
+        steps.push(ProcessedStep { step, time, input: input.clone(), output, stats });
     }
     meta.complete = true;
     let index = out.join("vonMises.pvd");
-    let mut pvd = String::from(
-        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n",
-    );
+    let mut pvd =
+        String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n");
     for s in &meta.steps {
         pvd.push_str(&format!(
             "    <DataSet timestep=\"{}\" group=\"\" part=\"0\" file=\"{}\"/>\n",
@@ -190,18 +142,11 @@ pub fn post_folder(dir: &Path, out: &Path, lame: Option<Lame>) -> Result<Report,
         ));
     }
     pvd.push_str("  </Collection>\n</VTKFile>\n");
-    let io = |e: msml_geom::series::SeriesError| PostError::Io {
-        path: index.display().to_string(),
-        message: e.to_string(),
-    };
+    let io =
+        |e: msml_geom::series::SeriesError| PostError::Io { path: index.display().to_string(), message: e.to_string() };
     write_atomic(&index, pvd.as_bytes()).map_err(io)?;
     meta.write_sidecar(&index).map_err(io)?;
-    Ok(Report {
-        lame,
-        material_source,
-        steps,
-        index,
-    })
+    Ok(Report { lame, material_source, steps, index })
 }
 
 #[cfg(test)]
@@ -210,10 +155,7 @@ mod tests {
 
     #[test]
     fn step_numbers_from_hiflow3_names() {
-        assert_eq!(
-            trailing_number("hf3_elastsim__solution_np1_RefLvl0_Tstep.0045.vtu"),
-            Some(45)
-        );
+        assert_eq!(trailing_number("hf3_elastsim__solution_np1_RefLvl0_Tstep.0045.vtu"), Some(45));
         assert_eq!(trailing_number("x_Tstep.0010.pvtu"), Some(10));
         assert_eq!(trailing_number("mesh.vtu"), None);
     }

@@ -24,10 +24,7 @@ pub struct Lame {
 impl Lame {
     /// From Young's modulus E \[kPa\] and Poisson's ratio ν: λ = Eν/((1+ν)(1−2ν)), μ = E/(2(1+ν)).
     pub fn from_young_poisson(e: f64, nu: f64) -> Lame {
-        Lame {
-            lambda: e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
-            mu: e / (2.0 * (1.0 + nu)),
-        }
+        Lame { lambda: e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)), mu: e / (2.0 * (1.0 + nu)) }
     }
     /// σ = λ tr(ε) I + 2μ ε.
     pub fn stress(&self, strain: &Matrix3<f64>) -> Matrix3<f64> {
@@ -39,10 +36,7 @@ impl Lame {
 pub fn von_mises(s: &Matrix3<f64>) -> f64 {
     let (a, b, c) = (s[(0, 0)], s[(1, 1)], s[(2, 2)]);
     let (xy, yz, xz) = (s[(0, 1)], s[(1, 2)], s[(0, 2)]);
-    (0.5 * ((a - b).powi(2) + (b - c).powi(2) + (c - a).powi(2))
-        + 3.0 * (xy * xy + yz * yz + xz * xz))
-        .max(0.0)
-        .sqrt()
+    (0.5 * ((a - b).powi(2) + (b - c).powi(2) + (c - a).powi(2)) + 3.0 * (xy * xy + yz * yz + xz * xz)).max(0.0).sqrt()
 }
 
 /// Largest eigenvalue of a symmetric tensor.
@@ -97,12 +91,7 @@ const P2_EDGES: [(usize, usize); 6] = [(0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (
 fn p2_local_gradients(l: [f64; 3]) -> [Vector3<f64>; 10] {
     let bary = [1.0 - l[0] - l[1] - l[2], l[0], l[1], l[2]];
     // dL_k/dξ_m: L0 → (-1,-1,-1), Lk → e_k.
-    let dl = [
-        Vector3::new(-1.0, -1.0, -1.0),
-        Vector3::x(),
-        Vector3::y(),
-        Vector3::z(),
-    ];
+    let dl = [Vector3::new(-1.0, -1.0, -1.0), Vector3::x(), Vector3::y(), Vector3::z()];
     let mut g = [Vector3::zeros(); 10];
     for i in 0..4 {
         g[i] = dl[i] * (4.0 * bary[i] - 1.0);
@@ -116,12 +105,7 @@ fn p2_local_gradients(l: [f64; 3]) -> [Vector3<f64>; 10] {
 /// Displacement gradient H = ∂u/∂X and det J at local point `l` of a cell with `n` nodes (4 or 10).
 fn gradient_at(xs: &[V3], us: &[V3], l: [f64; 3]) -> (Matrix3<f64>, f64) {
     let local: Vec<Vector3<f64>> = if xs.len() == 4 {
-        vec![
-            Vector3::new(-1.0, -1.0, -1.0),
-            Vector3::x(),
-            Vector3::y(),
-            Vector3::z(),
-        ]
+        vec![Vector3::new(-1.0, -1.0, -1.0), Vector3::x(), Vector3::y(), Vector3::z()]
     } else {
         p2_local_gradients(l).to_vec()
     };
@@ -148,17 +132,10 @@ fn strain(h: &Matrix3<f64>) -> Matrix3<f64> {
 }
 
 /// Compute cell and point stresses for `u` (one vector per grid point) on the reference grid.
-pub fn compute_stress(
-    grid: &UnstructuredGrid,
-    u: &[V3],
-    lame: Lame,
-) -> Result<StressField, StressError> {
+pub fn compute_stress(grid: &UnstructuredGrid, u: &[V3], lame: Lame) -> Result<StressField, StressError> {
     let np = grid.points.len();
     if u.len() != np {
-        return Err(StressError::Count {
-            points: np,
-            displacements: u.len(),
-        });
+        return Err(StressError::Count { points: np, displacements: u.len() });
     }
     if let Some(p) = u.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
         return Err(StressError::NonFinite { point: p });
@@ -176,10 +153,7 @@ pub fn compute_stress(
         }
         any = true;
         let ids = grid.cell(c);
-        let xs: Vec<V3> = ids
-            .iter()
-            .map(|&i| grid.points[i as usize].coords)
-            .collect();
+        let xs: Vec<V3> = ids.iter().map(|&i| grid.points[i as usize].coords).collect();
         let us: Vec<V3> = ids.iter().map(|&i| u[i as usize]).collect();
         if kind == CellKind::Tetra {
             let (h, det) = gradient_at(&xs, &us, [0.25; 3]);
@@ -211,12 +185,7 @@ pub fn compute_stress(
             cell_vm[c] = vm;
             cell_mp[c] = mp;
             let node_local: [[f64; 3]; 10] = {
-                let corner = [
-                    [0.0, 0.0, 0.0],
-                    [1.0, 0.0, 0.0],
-                    [0.0, 1.0, 0.0],
-                    [0.0, 0.0, 1.0],
-                ];
+                let corner = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
                 let mut a = [[0.0; 3]; 10];
                 a[..4].copy_from_slice(&corner);
                 for (e, &(i, j)) in P2_EDGES.iter().enumerate() {
@@ -264,20 +233,12 @@ mod tests {
         for k in 0..2 {
             for j in 0..2 {
                 for i in 0..2 {
-                    g.points
-                        .push(P3::new(i as f64 * 1.3, j as f64 * 0.7, k as f64 * 0.9));
+                    g.points.push(P3::new(i as f64 * 1.3, j as f64 * 0.7, k as f64 * 0.9));
                 }
             }
         }
         let v = |i: usize, j: usize, k: usize| (i + 2 * j + 4 * k) as u32;
-        let paths = [
-            [0, 1, 2],
-            [0, 2, 1],
-            [1, 0, 2],
-            [1, 2, 0],
-            [2, 0, 1],
-            [2, 1, 0],
-        ];
+        let paths = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
         let mut tets = Vec::new();
         for p in paths {
             let mut c = [0usize; 3];
@@ -288,9 +249,7 @@ mod tests {
             }
             let mut t = [verts[0], verts[1], verts[2], verts[3]];
             let x = |i: u32| g.points[i as usize].coords;
-            let vol = (x(t[1]) - x(t[0]))
-                .cross(&(x(t[2]) - x(t[0])))
-                .dot(&(x(t[3]) - x(t[0])));
+            let vol = (x(t[1]) - x(t[0])).cross(&(x(t[2]) - x(t[0]))).dot(&(x(t[3]) - x(t[0])));
             if vol < 0.0 {
                 t.swap(2, 3);
             }
@@ -303,10 +262,7 @@ mod tests {
                 for (a, b) in P2_EDGES {
                     let key = (t[a].min(t[b]), t[a].max(t[b]));
                     let id = *edge_node.entry(key).or_insert_with(|| {
-                        let m = P3::from(
-                            (g.points[key.0 as usize].coords + g.points[key.1 as usize].coords)
-                                * 0.5,
-                        );
+                        let m = P3::from((g.points[key.0 as usize].coords + g.points[key.1 as usize].coords) * 0.5);
                         g.points.push(m);
                         (g.points.len() - 1) as u32
                     });
@@ -322,25 +278,15 @@ mod tests {
 
     fn check_linear_field(p2: bool) {
         let g = cube_grid(p2);
-        let a = Matrix3::new(
-            1e-3, 2e-3, -0.5e-3, 0.3e-3, -1e-3, 0.7e-3, 0.2e-3, 0.4e-3, 2e-3,
-        );
-        let u: Vec<V3> = g
-            .points
-            .iter()
-            .map(|p| a * p.coords + V3::new(0.3, -0.2, 0.1))
-            .collect();
+        let a = Matrix3::new(1e-3, 2e-3, -0.5e-3, 0.3e-3, -1e-3, 0.7e-3, 0.2e-3, 0.4e-3, 2e-3);
+        let u: Vec<V3> = g.points.iter().map(|p| a * p.coords + V3::new(0.3, -0.2, 0.1)).collect();
         let lame = Lame::from_young_poisson(2350.0, 0.488);
         let f = compute_stress(&g, &u, lame).unwrap();
         let s = lame.stress(&((a + a.transpose()) * 0.5));
         let vm = von_mises(&s);
         let mp = max_principal(&s);
         for c in 0..g.num_cells() {
-            assert!(
-                (f.cell_von_mises[c] - vm).abs() <= 1e-9 * vm,
-                "cell {c}: {} vs {vm}",
-                f.cell_von_mises[c]
-            );
+            assert!((f.cell_von_mises[c] - vm).abs() <= 1e-9 * vm, "cell {c}: {} vs {vm}", f.cell_von_mises[c]);
             assert!((f.cell_max_principal[c] - mp).abs() <= 1e-9 * vm.max(mp.abs()));
         }
         for i in 0..g.points.len() {
@@ -363,20 +309,8 @@ mod tests {
         for p2 in [false, true] {
             let g = cube_grid(p2);
             let u = vec![V3::new(3.0, -7.0, 11.0); g.points.len()];
-            let f = compute_stress(
-                &g,
-                &u,
-                Lame {
-                    lambda: 32112.455,
-                    mu: 789.65,
-                },
-            )
-            .unwrap();
-            assert!(f
-                .cell_von_mises
-                .iter()
-                .chain(&f.point_von_mises)
-                .all(|&v| v.abs() < 1e-9));
+            let f = compute_stress(&g, &u, Lame { lambda: 32112.455, mu: 789.65 }).unwrap();
+            assert!(f.cell_von_mises.iter().chain(&f.point_von_mises).all(|&v| v.abs() < 1e-9));
         }
     }
 
@@ -396,28 +330,10 @@ mod tests {
     fn inverted_cell_and_count_errors() {
         let mut g = cube_grid(false);
         let u = vec![V3::zeros(); g.points.len()];
-        assert!(matches!(
-            compute_stress(
-                &g,
-                &u[1..],
-                Lame {
-                    lambda: 1.0,
-                    mu: 1.0
-                }
-            ),
-            Err(StressError::Count { .. })
-        ));
+        assert!(matches!(compute_stress(&g, &u[1..], Lame { lambda: 1.0, mu: 1.0 }), Err(StressError::Count { .. })));
         let c = g.offsets[0];
         g.connectivity.swap(c + 2, c + 3);
-        let e = compute_stress(
-            &g,
-            &u,
-            Lame {
-                lambda: 1.0,
-                mu: 1.0,
-            },
-        )
-        .unwrap_err();
+        let e = compute_stress(&g, &u, Lame { lambda: 1.0, mu: 1.0 }).unwrap_err();
         assert!(matches!(e, StressError::Degenerate { cell: 0, .. }), "{e}");
     }
 }

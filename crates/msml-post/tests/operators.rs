@@ -17,15 +17,9 @@ fn finished_series(dir: &std::path::Path, lame: Option<Lame>) -> std::path::Path
     let mut listed = Vec::new();
     for k in 0..3usize {
         let name = format!("run_solution_np1_RefLvl0_Tstep.{:04}.vtu", k * 10);
-        let g = common::with_linear_displacement(
-            &base,
-            &common::gradient(),
-            (k + 1) as f64,
-            V3::zeros(),
-        );
+        let g = common::with_linear_displacement(&base, &common::gradient(), (k + 1) as f64, V3::zeros());
         w.add_step(k as f64 * 0.5, &name, |p| {
-            msml_geom::io::write_grid(p, &g, &Default::default())
-                .map_err(|e| OperatorError::file(p, e))
+            msml_geom::io::write_grid(p, &g, &Default::default()).map_err(|e| OperatorError::file(p, e))
         })
         .unwrap();
         listed.push(((k * 10) as u32, k as f64 * 0.5, name, Some(2.0 * k as f64)));
@@ -37,10 +31,8 @@ fn finished_series(dir: &std::path::Path, lame: Option<Lame>) -> std::path::Path
     index
 }
 
-const TARGETS: [(&str, &str); 2] = [
-    ("mvMeshDeformedWithVonMisesStressData", "vm_last.vtu"),
-    ("stressSeries", "vm.pvd"),
-];
+const TARGETS: [(&str, &str); 2] =
+    [("mvMeshDeformedWithVonMisesStressData", "vm_last.vtu"), ("stressSeries", "vm.pvd")];
 
 #[test]
 fn von_mises_operator_writes_the_analytic_stress() {
@@ -61,19 +53,8 @@ fn von_mises_operator_writes_the_analytic_stress() {
     let expect = common::analytic_von_mises(&common::gradient(), 3.0, lame);
     let g = msml_geom::io::read_grid(&out.join("vm_last.vtu")).unwrap();
     let base = common::block();
-    for (i, v) in g
-        .point_data
-        .get("vonMises")
-        .unwrap()
-        .values
-        .to_f64_vec()
-        .iter()
-        .enumerate()
-    {
-        assert!(
-            (v - expect).abs() <= 1e-9 * expect,
-            "point {i}: {v} vs {expect}"
-        );
+    for (i, v) in g.point_data.get("vonMises").unwrap().values.to_f64_vec().iter().enumerate() {
+        assert!((v - expect).abs() <= 1e-9 * expect, "point {i}: {v} vs {expect}");
     }
     for v in g.cell_data.get("vonMises").unwrap().values.to_f64_vec() {
         assert!((v - expect).abs() <= 1e-9 * expect);
@@ -91,31 +72,16 @@ fn von_mises_operator_writes_the_analytic_stress() {
         &VonMisesStressComputation,
         "vm",
         &out2,
-        &[(
-            "path_to_sim_results",
-            Value::File(dir.path().join("sim/run_solution.pvd")),
-        )],
+        &[("path_to_sim_results", Value::File(dir.path().join("sim/run_solution.pvd")))],
         &[("outputPrefix", Value::Str("vMstress_".into()))],
         &TARGETS,
     )
     .unwrap();
-    for f in [
-        "vm_last.vtu",
-        "vm.pvd",
-        "vm.series.json",
-        "vm_steps/vMstress_0010.vtu",
-    ] {
-        assert_eq!(
-            std::fs::read(out.join(f)).unwrap(),
-            std::fs::read(out2.join(f)).unwrap(),
-            "{f}"
-        );
+    for f in ["vm_last.vtu", "vm.pvd", "vm.series.json", "vm_steps/vMstress_0010.vtu"] {
+        assert_eq!(std::fs::read(out.join(f)).unwrap(), std::fs::read(out2.join(f)).unwrap(), "{f}");
     }
     let name = format!("vonMisesStress_forMV_lambda{}_mu{}", lame.lambda, lame.mu);
-    assert!(
-        g.cell_data.get(&name).is_some(),
-        "original array name {name}"
-    );
+    assert!(g.cell_data.get(&name).is_some(), "original array name {name}");
 }
 
 #[test]
@@ -133,23 +99,14 @@ fn material_from_parameters_and_missing_material_error() {
         &TARGETS,
     )
     .unwrap_err();
-    assert!(
-        matches!(e, OperatorError::Domain { code: "E406", .. }),
-        "{e}"
-    );
-    let lame = Lame {
-        lambda: 28466.0,
-        mu: 700.0,
-    };
+    assert!(matches!(e, OperatorError::Domain { code: "E406", .. }), "{e}");
+    let lame = Lame { lambda: 28466.0, mu: 700.0 };
     common::run_op(
         &VonMisesStressComputation,
         "vm",
         &out,
         &[("path_to_sim_results", Value::File(index))],
-        &[
-            ("matParam_Lambda", Value::Float(lame.lambda)),
-            ("matParam_Mu", Value::Int(700)),
-        ],
+        &[("matParam_Lambda", Value::Float(lame.lambda)), ("matParam_Mu", Value::Int(700))],
         &TARGETS,
     )
     .unwrap();
@@ -175,20 +132,9 @@ fn pictures_and_report_from_a_series() {
         &TARGETS,
     )
     .unwrap();
-    let pics = [
-        ("atrialView", "atrial.png"),
-        ("sideView", "side.png"),
-        ("timePlot", "plot.png"),
-    ];
-    common::run_op(
-        &RenderValve,
-        "render",
-        &out,
-        &[("stressSeries", Value::File(out.join("vm.pvd")))],
-        &[],
-        &pics,
-    )
-    .unwrap();
+    let pics = [("atrialView", "atrial.png"), ("sideView", "side.png"), ("timePlot", "plot.png")];
+    common::run_op(&RenderValve, "render", &out, &[("stressSeries", Value::File(out.join("vm.pvd")))], &[], &pics)
+        .unwrap();
     for (_, f) in pics {
         let bytes = std::fs::read(out.join(f)).unwrap();
         assert_eq!(&bytes[1..4], b"PNG", "{f}");
@@ -207,25 +153,14 @@ fn pictures_and_report_from_a_series() {
         "ring_annulus_mismatch_mm": [0.5, 1.5, f64::NAN],
         "undersizing": {"ap_percent": 16.7}
     });
-    std::fs::write(
-        out.join("an_annulus_metrics.json"),
-        serde_json::to_string(&analytics).unwrap(),
-    )
-    .unwrap();
-    std::fs::write(
-        out.join("sweep.csv"),
-        "ring_size_mm,peak_von_mises_kpa\n28,12.5\n30,10.0\n",
-    )
-    .unwrap();
+    std::fs::write(out.join("an_annulus_metrics.json"), serde_json::to_string(&analytics).unwrap()).unwrap();
+    std::fs::write(out.join("sweep.csv"), "ring_size_mm,peak_von_mises_kpa\n28,12.5\n30,10.0\n").unwrap();
     let inputs = [
         ("stressSeries", Value::File(out.join("vm.pvd"))),
         ("atrialView", Value::File(out.join("atrial.png"))),
         ("sideView", Value::File(out.join("side.png"))),
         ("timePlot", Value::File(out.join("plot.png"))),
-        (
-            "annulusMetrics",
-            Value::File(out.join("an_annulus_metrics.json")),
-        ),
+        ("annulusMetrics", Value::File(out.join("an_annulus_metrics.json"))),
         ("sweepTable", Value::File(out.join("sweep.csv"))),
     ];
     let o = common::run_op(&MvrReport, "report", &out, &inputs, &[], &[]).unwrap();
@@ -236,25 +171,16 @@ fn pictures_and_report_from_a_series() {
     let last = &s["stress_last_step"];
     assert_eq!(last["step"], 20);
     for leaflet in ["anterior", "posterior"] {
-        let v = last["leaflets"][leaflet]["max_von_mises_kpa"]
-            .as_f64()
-            .unwrap();
+        let v = last["leaflets"][leaflet]["max_von_mises_kpa"].as_f64().unwrap();
         assert!((v - expect).abs() <= 1e-9 * expect, "{leaflet}");
     }
-    let areas: Vec<f64> = s["coaptation_area_over_time"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|a| a["area_mm2"].as_f64().unwrap())
-        .collect();
+    let areas: Vec<f64> =
+        s["coaptation_area_over_time"].as_array().unwrap().iter().map(|a| a["area_mm2"].as_f64().unwrap()).collect();
     assert_eq!(areas, vec![0.0, 2.0, 4.0]);
     // After: landmark (x, y, 2) follows its node, u = 3·A·x (all landmarks lie on nodes? no: the nearest node).
     let before = s["annulus"]["before"]["ap_diameter_mm"].as_f64().unwrap();
     assert!((before - 1.8).abs() < 1e-9, "{before}");
-    assert!(s["annulus"]["after"]["ap_diameter_mm"]
-        .as_f64()
-        .unwrap()
-        .is_finite());
+    assert!(s["annulus"]["after"]["ap_diameter_mm"].as_f64().unwrap().is_finite());
     assert_eq!(s["ring"]["perimeter_mm"], 6.0);
     assert_eq!(s["ring"]["mismatch_max_mm"], 1.5);
     assert_eq!(s["ring"]["undersizing_ap_percent"], 16.7);
@@ -264,14 +190,8 @@ fn pictures_and_report_from_a_series() {
     assert!(!html.contains("http") && !html.contains("<script"));
     // Deterministic: a second run writes identical files.
     common::run_op(&MvrReport, "report", &out, &inputs, &[], &[]).unwrap();
-    assert_eq!(
-        std::fs::read_to_string(out.join("summary.json")).unwrap(),
-        text
-    );
-    assert_eq!(
-        std::fs::read_to_string(out.join("report.html")).unwrap(),
-        html
-    );
+    assert_eq!(std::fs::read_to_string(out.join("summary.json")).unwrap(), text);
+    assert_eq!(std::fs::read_to_string(out.join("report.html")).unwrap(), html);
 }
 
 #[test]
@@ -289,14 +209,8 @@ fn post_folder_processes_existing_results() {
     let out = dir.path().join("post");
     let r = msml_post::standalone::post_folder(sim, &out, None).unwrap();
     assert_eq!(r.lame, lame);
-    assert_eq!(
-        r.steps.iter().map(|s| s.step).collect::<Vec<_>>(),
-        vec![0, 10, 20]
-    );
-    assert_eq!(
-        r.steps.iter().map(|s| s.time).collect::<Vec<_>>(),
-        vec![0.0, 0.5, 1.0]
-    );
+    assert_eq!(r.steps.iter().map(|s| s.step).collect::<Vec<_>>(), vec![0, 10, 20]);
+    assert_eq!(r.steps.iter().map(|s| s.time).collect::<Vec<_>>(), vec![0.0, 0.5, 1.0]);
     for (k, s) in r.steps.iter().enumerate() {
         let expect = common::analytic_von_mises(&common::gradient(), (k + 1) as f64, lame);
         assert!((s.stats.max_von_mises_kpa - expect).abs() <= 1e-9 * expect);
@@ -304,10 +218,7 @@ fn post_folder_processes_existing_results() {
     }
     assert_eq!(msml_core::stream::read_pvd(&r.index).unwrap().len(), 3);
     // Explicit material wins; no material at all is E406; an empty folder is E407.
-    let l2 = Lame {
-        lambda: 1000.0,
-        mu: 100.0,
-    };
+    let l2 = Lame { lambda: 1000.0, mu: 100.0 };
     let r2 = msml_post::standalone::post_folder(sim, &out, Some(l2)).unwrap();
     let expect = common::analytic_von_mises(&common::gradient(), 3.0, l2);
     assert!((r2.steps[2].stats.max_von_mises_kpa - expect).abs() <= 1e-9 * expect);
@@ -316,10 +227,5 @@ fn post_folder_processes_existing_results() {
     assert_eq!(e.code(), "E406", "{e}");
     let empty = dir.path().join("empty");
     std::fs::create_dir_all(&empty).unwrap();
-    assert_eq!(
-        msml_post::standalone::post_folder(&empty, &out, Some(l2))
-            .unwrap_err()
-            .code(),
-        "E407"
-    );
+    assert_eq!(msml_post::standalone::post_folder(&empty, &out, Some(l2)).unwrap_err().code(), "E407");
 }

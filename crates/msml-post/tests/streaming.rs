@@ -39,24 +39,13 @@ fn each_step_is_post_processed_before_the_next_input_exists() {
             let mut record: Vec<(usize, bool, Duration)> = Vec::new();
             for k in 0..STEPS {
                 let name = format!("hf3_elastsim__solution_np1_RefLvl0_Tstep.{:04}.vtu", 5 * k);
-                let grid = common::with_linear_displacement(
-                    &base,
-                    &a,
-                    (k + 1) as f64,
-                    V3::new(0.1, -0.2, 0.3),
-                );
+                let grid = common::with_linear_displacement(&base, &a, (k + 1) as f64, V3::new(0.1, -0.2, 0.3));
                 writer
                     .add_step(0.05 * (5 * k) as f64, &name, |p| {
-                        msml_geom::io::write_grid(p, &grid, &Default::default())
-                            .map_err(|e| OperatorError::file(p, e))
+                        msml_geom::io::write_grid(p, &grid, &Default::default()).map_err(|e| OperatorError::file(p, e))
                     })
                     .unwrap();
-                listed.push((
-                    5 * k as u32,
-                    0.05 * (5 * k) as f64,
-                    name,
-                    Some(k as f64 * 1.5),
-                ));
+                listed.push((5 * k as u32, 0.05 * (5 * k) as f64, name, Some(k as f64 * 1.5)));
                 common::write_sidecar(&index, lame, &listed, false);
                 let t0 = Instant::now();
                 let mut appeared = false;
@@ -67,10 +56,8 @@ fn each_step_is_post_processed_before_the_next_input_exists() {
                     }
                     std::thread::sleep(Duration::from_millis(5));
                 }
-                let next = index.with_file_name(format!(
-                    "hf3_elastsim__solution_np1_RefLvl0_Tstep.{:04}.vtu",
-                    5 * (k + 1)
-                ));
+                let next =
+                    index.with_file_name(format!("hf3_elastsim__solution_np1_RefLvl0_Tstep.{:04}.vtu", 5 * (k + 1)));
                 let before_next = appeared && !next.exists() && !completion_marker(&index).exists();
                 record.push((k, before_next, t0.elapsed()));
                 std::thread::sleep(Duration::from_millis(50));
@@ -87,33 +74,21 @@ fn each_step_is_post_processed_before_the_next_input_exists() {
         &out,
         &[("path_to_sim_results", Value::File(index.clone()))],
         &[],
-        &[
-            ("mvMeshDeformedWithVonMisesStressData", "vonMises_last.vtu"),
-            ("stressSeries", "vonMises.pvd"),
-        ],
+        &[("mvMeshDeformedWithVonMisesStressData", "vonMises_last.vtu"), ("stressSeries", "vonMises.pvd")],
     )
     .unwrap();
     let record = producer.join().unwrap();
     assert_eq!(record.len(), STEPS);
     for (k, before_next, waited) in &record {
-        assert!(
-            before_next,
-            "step {k}: output did not appear before the next input (waited {waited:?})"
-        );
+        assert!(before_next, "step {k}: output did not appear before the next input (waited {waited:?})");
     }
-    assert_eq!(
-        outputs.get("stressSeries"),
-        Some(&Value::File(out_pvd.clone()))
-    );
+    assert_eq!(outputs.get("stressSeries"), Some(&Value::File(out_pvd.clone())));
     assert!(completion_marker(&out_pvd).exists());
 
     // Every output step holds the exact stress of its input; times and contact areas are carried over.
     let steps = read_pvd(&out_pvd).unwrap();
     assert_eq!(steps.len(), STEPS);
-    let meta = msml_geom::series::SeriesIndex::read(&msml_geom::series::SeriesIndex::sidecar_path(
-        &out_pvd,
-    ))
-    .unwrap();
+    let meta = msml_geom::series::SeriesIndex::read(&msml_geom::series::SeriesIndex::sidecar_path(&out_pvd)).unwrap();
     assert!(meta.complete);
     for (k, (time, file)) in steps.iter().enumerate() {
         assert_eq!(*time, Some(0.05 * (5 * k) as f64));
@@ -122,10 +97,7 @@ fn each_step_is_post_processed_before_the_next_input_exists() {
         let expect = common::analytic_von_mises(&common::gradient(), (k + 1) as f64, lame);
         assert!(expect > 1.0, "{expect}");
         for (i, v) in vm.iter().enumerate() {
-            assert!(
-                (v - expect).abs() <= 1e-9 * expect,
-                "step {k} point {i}: {v} vs {expect}"
-            );
+            assert!((v - expect).abs() <= 1e-9 * expect, "step {k} point {i}: {v} vs {expect}");
         }
         let s = &meta.steps[k];
         assert_eq!(s.step, 5 * k as u32);

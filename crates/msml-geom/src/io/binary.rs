@@ -228,20 +228,12 @@ pub(crate) struct Block {
 /// csize_1..csize_n] zblock_1..zblock_n`, where `lastblocksize` is 0 when the data is an exact multiple of the
 /// block size (VTK's convention — the case vtkio gets wrong). Blocks are compressed in parallel and collected
 /// in order, so the output does not depend on the thread count.
-pub(crate) fn encode_block(
-    data: &[u8],
-    ht: HeaderType,
-    zlib_level: Option<u32>,
-    block_size: usize,
-) -> Block {
+pub(crate) fn encode_block(data: &[u8], ht: HeaderType, zlib_level: Option<u32>, block_size: usize) -> Block {
     let mut header = Vec::new();
     match zlib_level {
         None => {
             ht.push(&mut header, data.len() as u64);
-            Block {
-                header,
-                payload: data.to_vec(),
-            }
+            Block { header, payload: data.to_vec() }
         }
         Some(level) => {
             // Whole values per block (readers such as meshio convert block by block): a multiple of 8 bytes.
@@ -303,10 +295,7 @@ impl BlockReader<'_> {
         }
     }
     fn truncated(&self, msg: String) -> GeomError {
-        GeomError::Truncated {
-            path: self.path.to_path_buf(),
-            msg: format!("DataArray '{}': {msg}", self.array),
-        }
+        GeomError::Truncated { path: self.path.to_path_buf(), msg: format!("DataArray '{}': {msg}", self.array) }
     }
     fn b64(&self, t: &[u8]) -> Result<Vec<u8>, GeomError> {
         B64.decode(t).map_err(|e| GeomError::Base64 {
@@ -316,11 +305,7 @@ impl BlockReader<'_> {
         })
     }
     fn zlib(&self, msg: String) -> GeomError {
-        GeomError::Zlib {
-            path: self.path.to_path_buf(),
-            array: self.array.to_string(),
-            msg,
-        }
+        GeomError::Zlib { path: self.path.to_path_buf(), array: self.array.to_string(), msg }
     }
 
     /// Decode the array at the start of `src`.
@@ -356,17 +341,9 @@ impl BlockReader<'_> {
             let sizes: Vec<u64> = (0..nb).map(|i| self.word(b, 3 + i)).collect();
             let sum: u64 = sizes.iter().fold(0u64, |a, &s| a.saturating_add(s));
             if sum > (b.len() - hb) as u64 {
-                return Err(self.truncated(format!(
-                    "compressed blocks need {sum} bytes, {} present",
-                    b.len() - hb
-                )));
+                return Err(self.truncated(format!("compressed blocks need {sum} bytes, {} present", b.len() - hb)));
             }
-            self.inflate(
-                &b[hb..hb + sum as usize],
-                self.word(b, 1),
-                self.word(b, 2),
-                &sizes,
-            )
+            self.inflate(&b[hb..hb + sum as usize], self.word(b, 1), self.word(b, 2), &sizes)
         }
     }
 
@@ -386,28 +363,21 @@ impl BlockReader<'_> {
             }
             let n = self.word(&head, 0);
             if n > (t.len() as u64).saturating_mul(3) / 4 + 3 {
-                return Err(self.truncated(format!(
-                    "header says {n} bytes, only {} base64 characters",
-                    t.len()
-                )));
+                return Err(self.truncated(format!("header says {n} bytes, only {} base64 characters", t.len())));
             }
             let n = n as usize;
             if separate {
                 let end = (chunk + chars(n)).min(t.len());
                 let d = self.b64(&t[chunk..end])?;
                 if d.len() < n {
-                    return Err(
-                        self.truncated(format!("header says {n} bytes, {} present", d.len()))
-                    );
+                    return Err(self.truncated(format!("header says {n} bytes, {} present", d.len())));
                 }
                 Ok(d[..n].to_vec())
             } else {
                 let end = chars(hb + n).min(t.len());
                 let d = self.b64(&t[..end])?;
                 if d.len() < hb + n {
-                    return Err(
-                        self.truncated(format!("header says {n} bytes, {} present", d.len() - hb))
-                    );
+                    return Err(self.truncated(format!("header says {n} bytes, {} present", d.len() - hb)));
                 }
                 Ok(d[hb..hb + n].to_vec())
             }
@@ -437,20 +407,14 @@ impl BlockReader<'_> {
             let sizes: Vec<u64> = (0..nb).map(|i| self.word(&head, 3 + i)).collect();
             let sum: u64 = sizes.iter().fold(0u64, |a, &s| a.saturating_add(s));
             if sum > (t.len() as u64).saturating_mul(3) / 4 + 3 {
-                return Err(self.truncated(format!(
-                    "compressed blocks need {sum} bytes, only {} characters",
-                    t.len()
-                )));
+                return Err(self.truncated(format!("compressed blocks need {sum} bytes, only {} characters", t.len())));
             }
             let sum = sum as usize;
             let comp = if separate {
                 let end = (chunk + chars(sum)).min(t.len());
                 let d = self.b64(&t[chunk..end])?;
                 if d.len() < sum {
-                    return Err(self.truncated(format!(
-                        "compressed blocks need {sum} bytes, {} present",
-                        d.len()
-                    )));
+                    return Err(self.truncated(format!("compressed blocks need {sum} bytes, {} present", d.len())));
                 }
                 d[..sum].to_vec()
             } else {
@@ -466,13 +430,7 @@ impl BlockReader<'_> {
     }
 
     /// Inflate VTK zlib blocks; `last == 0` means the last block is full (VTK's convention).
-    fn inflate(
-        &self,
-        comp: &[u8],
-        bs: u64,
-        last: u64,
-        sizes: &[u64],
-    ) -> Result<Vec<u8>, GeomError> {
+    fn inflate(&self, comp: &[u8], bs: u64, last: u64, sizes: &[u64]) -> Result<Vec<u8>, GeomError> {
         let nb = sizes.len();
         if nb > 0 && bs == 0 {
             return Err(self.zlib("block size 0 in the compression header".into()));
@@ -480,14 +438,10 @@ impl BlockReader<'_> {
         if last > bs {
             return Err(self.zlib(format!("last block size {last} exceeds block size {bs}")));
         }
-        let expected: Vec<u64> = (0..nb)
-            .map(|i| if i + 1 == nb && last != 0 { last } else { bs })
-            .collect();
+        let expected: Vec<u64> = (0..nb).map(|i| if i + 1 == nb && last != 0 { last } else { bs }).collect();
         for (i, (&e, &c)) in expected.iter().zip(sizes).enumerate() {
             if e > c.saturating_mul(MAX_INFLATE_RATIO).saturating_add(1024) {
-                return Err(self.zlib(format!(
-                    "block {i} claims {e} bytes from {c} compressed bytes"
-                )));
+                return Err(self.zlib(format!("block {i} claims {e} bytes from {c} compressed bytes")));
             }
         }
         let total: u64 = expected.iter().sum();
@@ -500,20 +454,12 @@ impl BlockReader<'_> {
             pos += c;
             let mut d = flate2::Decompress::new(true);
             let status = d
-                .decompress(
-                    input,
-                    &mut out[opos..opos + e],
-                    flate2::FlushDecompress::Finish,
-                )
+                .decompress(input, &mut out[opos..opos + e], flate2::FlushDecompress::Finish)
                 .map_err(|err| self.zlib(format!("block {i}: {err}")))?;
             if status != flate2::Status::StreamEnd {
                 // Either the stream continues past the expected size or it is cut short.
                 let mut probe = [0u8; 1];
-                let more = d.decompress(
-                    &input[d.total_in() as usize..],
-                    &mut probe,
-                    flate2::FlushDecompress::Finish,
-                );
+                let more = d.decompress(&input[d.total_in() as usize..], &mut probe, flate2::FlushDecompress::Finish);
                 return Err(self.zlib(match more {
                     Ok(_) if d.total_out() as usize > e => {
                         format!("block {i} inflates to more than the {e} bytes in the header")
@@ -523,10 +469,7 @@ impl BlockReader<'_> {
                 }));
             }
             if d.total_out() as usize != e {
-                return Err(self.zlib(format!(
-                    "block {i} inflates to {} bytes, header says {e}",
-                    d.total_out()
-                )));
+                return Err(self.zlib(format!("block {i} inflates to {} bytes, header says {e}", d.total_out())));
             }
             opos += e;
         }
@@ -570,13 +513,7 @@ mod tests {
         let mut raw = (data.len() as u32).to_le_bytes().to_vec();
         raw.extend_from_slice(&data);
         let t = B64.encode(&raw);
-        let r = BlockReader {
-            path: Path::new("t"),
-            array: "a",
-            header_width: 4,
-            compressed: false,
-            big_endian: false,
-        };
+        let r = BlockReader { path: Path::new("t"), array: "a", header_width: 4, compressed: false, big_endian: false };
         assert_eq!(r.read(BinSource::Base64(t.as_bytes())).unwrap(), data);
     }
 }

@@ -186,59 +186,32 @@ impl UcdMesh {
     /// The mesh as an unstructured grid with the material ids in the `Int32` cell array [`MATERIAL_ARRAY`]
     /// (first), followed by any cell-data arrays of the file.
     pub fn to_grid(&self) -> UnstructuredGrid {
-        let mut g = UnstructuredGrid {
-            points: self.points.clone(),
-            offsets: vec![0],
-            ..Default::default()
-        };
+        let mut g = UnstructuredGrid { points: self.points.clone(), offsets: vec![0], ..Default::default() };
         for c in &self.cells {
             g.push_cell(c.kind.cell_kind(), &c.nodes);
         }
         g.point_data = self.point_data.clone();
-        g.cell_data.arrays.push(DataArray::int32(
-            MATERIAL_ARRAY,
-            self.cells.iter().map(|c| c.material).collect(),
-        ));
-        g.cell_data.arrays.extend(
-            self.cell_data
-                .arrays
-                .iter()
-                .filter(|a| a.name != MATERIAL_ARRAY)
-                .cloned(),
-        );
+        g.cell_data.arrays.push(DataArray::int32(MATERIAL_ARRAY, self.cells.iter().map(|c| c.material).collect()));
+        g.cell_data.arrays.extend(self.cell_data.arrays.iter().filter(|a| a.name != MATERIAL_ARRAY).cloned());
         g
     }
     /// A UCD mesh from a grid. Material ids come from the first of [`MATERIAL_ARRAY_ALIASES`] present (one integer
     /// component), else every cell gets `default_material`, else it is an error. Cells UCD cannot express
     /// (poly-lines with more than two points, quadratic cells) are an error. Other arrays are kept as data.
-    pub fn from_grid(
-        g: &UnstructuredGrid,
-        default_material: Option<i32>,
-        path: &Path,
-    ) -> Result<UcdMesh, GeomError> {
-        let invalid = |msg: String| GeomError::InvalidData {
-            path: path.to_path_buf(),
-            msg,
-        };
+    pub fn from_grid(g: &UnstructuredGrid, default_material: Option<i32>, path: &Path) -> Result<UcdMesh, GeomError> {
+        let invalid = |msg: String| GeomError::InvalidData { path: path.to_path_buf(), msg };
         g.check_consistency().map_err(invalid)?;
-        let mat_arr = MATERIAL_ARRAY_ALIASES
-            .iter()
-            .find_map(|n| g.cell_data.get(n));
+        let mat_arr = MATERIAL_ARRAY_ALIASES.iter().find_map(|n| g.cell_data.get(n));
         let materials: Vec<i32> = match (mat_arr, default_material) {
             (Some(a), _) => {
                 if a.components != 1 {
-                    return Err(invalid(format!(
-                        "material array '{}' has {} components",
-                        a.name, a.components
-                    )));
+                    return Err(invalid(format!("material array '{}' has {} components", a.name, a.components)));
                 }
                 let v = a.values.to_f64_vec();
                 let mut out = Vec::with_capacity(v.len());
                 for (i, x) in v.into_iter().enumerate() {
                     if x.fract() != 0.0 || x < i32::MIN as f64 || x > i32::MAX as f64 {
-                        return Err(invalid(format!(
-                            "material id {x} of cell {i} is not an Int32"
-                        )));
+                        return Err(invalid(format!("material id {x} of cell {i} is not an Int32")));
                     }
                     out.push(x as i32);
                 }
@@ -247,9 +220,9 @@ impl UcdMesh {
             (None, Some(m)) => vec![m; g.num_cells()],
             (None, None) => {
                 return Err(invalid(format!(
-                "no material ids: the grid has no cell array {} and no default material was given",
-                MATERIAL_ARRAY_ALIASES.map(|n| format!("'{n}'")).join("/")
-            )))
+                    "no material ids: the grid has no cell array {} and no default material was given",
+                    MATERIAL_ARRAY_ALIASES.map(|n| format!("'{n}'")).join("/")
+                )))
             }
         };
         let mut cells = Vec::with_capacity(g.num_cells());
@@ -260,17 +233,8 @@ impl UcdMesh {
                 CellKind::PolyVertex if nodes.len() == 1 => Some(UcdCellKind::Pt),
                 k => UcdCellKind::from_cell_kind(k),
             }
-            .ok_or_else(|| {
-                invalid(format!(
-                    "cell {i} is a {:?}, which UCD cannot store",
-                    g.kinds[i]
-                ))
-            })?;
-            cells.push(UcdCell {
-                material: materials[i],
-                kind,
-                nodes: nodes.to_vec(),
-            });
+            .ok_or_else(|| invalid(format!("cell {i} is a {:?}, which UCD cannot store", g.kinds[i])))?;
+            cells.push(UcdCell { material: materials[i], kind, nodes: nodes.to_vec() });
         }
         let mut cell_data = g.cell_data.clone();
         if let Some(a) = mat_arr {
@@ -325,32 +289,17 @@ impl<'a> Lines<'a> {
 
 /// Parse `.inp` text.
 pub fn parse(bytes: &[u8], path: &Path, opts: &InpReadOptions) -> Result<UcdMesh, GeomError> {
-    let perr = |line: usize, msg: String| GeomError::Parse {
-        path: path.to_path_buf(),
-        line: Some(line),
-        msg,
-    };
-    let mut ls = Lines {
-        b: bytes,
-        pos: 0,
-        line: 0,
-    };
-    let (hl, header) = ls.next().ok_or_else(|| GeomError::Truncated {
-        path: path.to_path_buf(),
-        msg: "empty file".into(),
-    })?;
+    let perr = |line: usize, msg: String| GeomError::Parse { path: path.to_path_buf(), line: Some(line), msg };
+    let mut ls = Lines { b: bytes, pos: 0, line: 0 };
+    let (hl, header) =
+        ls.next().ok_or_else(|| GeomError::Truncated { path: path.to_path_buf(), msg: "empty file".into() })?;
     let h: Vec<&str> = header.split_ascii_whitespace().collect();
     if h.len() < 2 {
-        return Err(perr(
-            hl,
-            format!("header '{header}' needs <nNodes> <nCells> [nNodeData nCellData nModelData]"),
-        ));
+        return Err(perr(hl, format!("header '{header}' needs <nNodes> <nCells> [nNodeData nCellData nModelData]")));
     }
     let mut hv = [0usize; 5];
     for (i, t) in h.iter().take(5).enumerate() {
-        hv[i] = t
-            .parse::<usize>()
-            .map_err(|_| perr(hl, format!("header field {} '{t}' is not a count", i + 1)))?;
+        hv[i] = t.parse::<usize>().map_err(|_| perr(hl, format!("header field {} '{t}' is not a count", i + 1)))?;
     }
     let [nn, nc, nnd, ncd, _] = hv;
     let mut m = UcdMesh::default();
@@ -367,25 +316,14 @@ pub fn parse(bytes: &[u8], path: &Path, opts: &InpReadOptions) -> Result<UcdMesh
         }
         ls.next();
         if f.len() != 4 {
-            return Err(perr(
-                ln,
-                format!(
-                    "node line needs '<id> <x> <y> <z>', found {} fields",
-                    f.len()
-                ),
-            ));
+            return Err(perr(ln, format!("node line needs '<id> <x> <y> <z>', found {} fields", f.len())));
         }
-        let id: i64 = f[0]
-            .parse()
-            .map_err(|_| perr(ln, format!("node id '{}' is not an integer", f[0])))?;
+        let id: i64 = f[0].parse().map_err(|_| perr(ln, format!("node id '{}' is not an integer", f[0])))?;
         let mut c = [0.0; 3];
         for k in 0..3 {
-            c[k] = f[k + 1].parse().map_err(|_| {
-                perr(
-                    ln,
-                    format!("node {id}: coordinate '{}' is not a number", f[k + 1]),
-                )
-            })?;
+            c[k] = f[k + 1]
+                .parse()
+                .map_err(|_| perr(ln, format!("node {id}: coordinate '{}' is not a number", f[k + 1])))?;
         }
         if id_map.insert(id, m.points.len() as u32).is_some() {
             return Err(perr(ln, format!("node id {id} appears twice")));
@@ -412,32 +350,16 @@ pub fn parse(bytes: &[u8], path: &Path, opts: &InpReadOptions) -> Result<UcdMesh
     let cell_line = |ln: usize, l: &str, m: &mut UcdMesh| -> Result<(), GeomError> {
         let f: Vec<&str> = l.split_ascii_whitespace().collect();
         if f.len() < 3 {
-            return Err(perr(
-                ln,
-                format!("cell line needs '<id> <material> <kind> <nodes…>', found '{l}'"),
-            ));
+            return Err(perr(ln, format!("cell line needs '<id> <material> <kind> <nodes…>', found '{l}'")));
         }
-        let material: i32 = f[1]
-            .parse()
-            .map_err(|_| perr(ln, format!("material id '{}' is not an integer", f[1])))?;
-        let kind = UcdCellKind::from_name(f[2])
-            .ok_or_else(|| perr(ln, format!("unknown cell kind '{}'", f[2])))?;
+        let material: i32 = f[1].parse().map_err(|_| perr(ln, format!("material id '{}' is not an integer", f[1])))?;
+        let kind = UcdCellKind::from_name(f[2]).ok_or_else(|| perr(ln, format!("unknown cell kind '{}'", f[2])))?;
         if f.len() - 3 != kind.node_count() {
-            return Err(perr(
-                ln,
-                format!(
-                    "'{}' cell needs {} nodes, found {}",
-                    f[2],
-                    kind.node_count(),
-                    f.len() - 3
-                ),
-            ));
+            return Err(perr(ln, format!("'{}' cell needs {} nodes, found {}", f[2], kind.node_count(), f.len() - 3)));
         }
         let mut nodes = Vec::with_capacity(kind.node_count());
         for t in &f[3..] {
-            let id: i64 = t
-                .parse()
-                .map_err(|_| perr(ln, format!("node id '{t}' is not an integer")))?;
+            let id: i64 = t.parse().map_err(|_| perr(ln, format!("node id '{t}' is not an integer")))?;
             let ix = *id_map.get(&id).ok_or_else(|| GeomError::IndexOutOfRange {
                 path: path.to_path_buf(),
                 line: Some(ln),
@@ -447,11 +369,7 @@ pub fn parse(bytes: &[u8], path: &Path, opts: &InpReadOptions) -> Result<UcdMesh
             })?;
             nodes.push(ix);
         }
-        m.cells.push(UcdCell {
-            material,
-            kind,
-            nodes,
-        });
+        m.cells.push(UcdCell { material, kind, nodes });
         Ok(())
     };
     while m.cells.len() < nc {
@@ -478,10 +396,7 @@ pub fn parse(bytes: &[u8], path: &Path, opts: &InpReadOptions) -> Result<UcdMesh
             while let Some((ln, l)) = ls.next() {
                 let f: Vec<&str> = l.split_ascii_whitespace().collect();
                 if f.len() < 3 || UcdCellKind::from_name(f[2]).is_none() {
-                    return Err(perr(
-                        ln,
-                        format!("unexpected line after the {nc} declared cells: '{l}'"),
-                    ));
+                    return Err(perr(ln, format!("unexpected line after the {nc} declared cells: '{l}'")));
                 }
                 extra.push((ln, l));
             }
@@ -526,36 +441,15 @@ fn read_data_section(
     nentities: usize,
     mut index: impl FnMut(i64, usize) -> Option<usize>,
 ) -> Result<Attributes, GeomError> {
-    let perr = |line: usize, msg: String| GeomError::Parse {
-        path: path.to_path_buf(),
-        line: Some(line),
-        msg,
-    };
-    let trunc = || GeomError::Truncated {
-        path: path.to_path_buf(),
-        msg: "data section cut short".into(),
-    };
+    let perr = |line: usize, msg: String| GeomError::Parse { path: path.to_path_buf(), line: Some(line), msg };
+    let trunc = || GeomError::Truncated { path: path.to_path_buf(), msg: "data section cut short".into() };
     let (ln, l) = ls.next().ok_or_else(trunc)?;
     let f: Vec<usize> = l
         .split_ascii_whitespace()
-        .map(|t| {
-            t.parse::<usize>().map_err(|_| {
-                perr(
-                    ln,
-                    format!("data section header '{l}' is not a list of counts"),
-                )
-            })
-        })
+        .map(|t| t.parse::<usize>().map_err(|_| perr(ln, format!("data section header '{l}' is not a list of counts"))))
         .collect::<Result<_, _>>()?;
-    if f.is_empty()
-        || f.len() != f[0] + 1
-        || f[1..].iter().sum::<usize>() != nvalues
-        || f[1..].contains(&0)
-    {
-        return Err(perr(
-            ln,
-            format!("data section header '{l}' does not describe {nvalues} values per entity"),
-        ));
+    if f.is_empty() || f.len() != f[0] + 1 || f[1..].iter().sum::<usize>() != nvalues || f[1..].contains(&0) {
+        return Err(perr(ln, format!("data section header '{l}' does not describe {nvalues} values per entity")));
     }
     let sizes = &f[1..];
     let mut names = Vec::new();
@@ -571,24 +465,15 @@ fn read_data_section(
         let (ln, l) = ls.next().ok_or_else(trunc)?;
         let f: Vec<&str> = l.split_ascii_whitespace().collect();
         if f.len() != 1 + nvalues {
-            return Err(perr(
-                ln,
-                format!(
-                    "data row needs an id and {nvalues} values, found {} fields",
-                    f.len()
-                ),
-            ));
+            return Err(perr(ln, format!("data row needs an id and {nvalues} values, found {} fields", f.len())));
         }
-        let id: i64 = f[0]
-            .parse()
-            .map_err(|_| perr(ln, format!("id '{}' is not an integer", f[0])))?;
+        let id: i64 = f[0].parse().map_err(|_| perr(ln, format!("id '{}' is not an integer", f[0])))?;
         let e = index(id, row).ok_or_else(|| perr(ln, format!("data row for unknown id {id}")))?;
         let mut c = 1;
         for (k, &s) in sizes.iter().enumerate() {
             for j in 0..s {
-                vals[k][e * s + j] = f[c]
-                    .parse()
-                    .map_err(|_| perr(ln, format!("data value '{}' is not a number", f[c])))?;
+                vals[k][e * s + j] =
+                    f[c].parse().map_err(|_| perr(ln, format!("data value '{}' is not a number", f[c])))?;
                 c += 1;
             }
         }
@@ -610,10 +495,7 @@ pub fn read(path: &Path) -> Result<UcdMesh, GeomError> {
 
 /// Read a `.inp` file.
 pub fn read_with(path: &Path, opts: &InpReadOptions) -> Result<UcdMesh, GeomError> {
-    let b = std::fs::read(path).map_err(|e| GeomError::Io {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
+    let b = std::fs::read(path).map_err(|e| GeomError::Io { path: path.to_path_buf(), source: e })?;
     parse(&b, path, opts)
 }
 
@@ -685,20 +567,13 @@ pub fn write(path: &Path, m: &UcdMesh, data_sections: bool) -> Result<(), GeomEr
         if c.nodes.len() != c.kind.node_count() {
             return Err(GeomError::InvalidData {
                 path: path.to_path_buf(),
-                msg: format!(
-                    "cell {i} is a '{}' with {} nodes",
-                    c.kind.name(),
-                    c.nodes.len()
-                ),
+                msg: format!("cell {i} is a '{}' with {} nodes", c.kind.name(), c.nodes.len()),
             });
         }
         if let Some(&n) = c.nodes.iter().find(|&&n| n as usize >= m.points.len()) {
             return Err(GeomError::InvalidData {
                 path: path.to_path_buf(),
-                msg: format!(
-                    "cell {i} refers to node {n}, but there are only {} nodes",
-                    m.points.len()
-                ),
+                msg: format!("cell {i} refers to node {n}, but there are only {} nodes", m.points.len()),
             });
         }
     }

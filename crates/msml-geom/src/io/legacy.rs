@@ -21,18 +21,10 @@ struct Lex<'a> {
 
 impl<'a> Lex<'a> {
     fn err(&self, msg: impl Into<String>) -> GeomError {
-        GeomError::Parse {
-            path: self.path.to_path_buf(),
-            line: Some(line_of(self.b, self.pos)),
-            msg: msg.into(),
-        }
+        GeomError::Parse { path: self.path.to_path_buf(), line: Some(line_of(self.b, self.pos)), msg: msg.into() }
     }
     fn err_at(&self, pos: usize, msg: impl Into<String>) -> GeomError {
-        GeomError::Parse {
-            path: self.path.to_path_buf(),
-            line: Some(line_of(self.b, pos)),
-            msg: msg.into(),
-        }
+        GeomError::Parse { path: self.path.to_path_buf(), line: Some(line_of(self.b, pos)), msg: msg.into() }
     }
     fn skip_ws(&mut self) {
         while self.pos < self.b.len() && self.b[self.pos].is_ascii_whitespace() {
@@ -59,23 +51,18 @@ impl<'a> Lex<'a> {
     fn need_word(&mut self, what: &str) -> Result<String, GeomError> {
         match self.word() {
             Some(w) => Ok(String::from_utf8_lossy(w).into_owned()),
-            None => Err(GeomError::Truncated {
-                path: self.path.to_path_buf(),
-                msg: format!("expected {what}"),
-            }),
+            None => Err(GeomError::Truncated { path: self.path.to_path_buf(), msg: format!("expected {what}") }),
         }
     }
     fn count(&mut self, what: &str) -> Result<usize, GeomError> {
         let p = self.pos;
         let w = self.need_word(what)?;
-        w.parse::<usize>()
-            .map_err(|_| self.err_at(p + 1, format!("{what}: '{w}' is not a count")))
+        w.parse::<usize>().map_err(|_| self.err_at(p + 1, format!("{what}: '{w}' is not a count")))
     }
     fn float(&mut self, what: &str) -> Result<f64, GeomError> {
         let p = self.pos;
         let w = self.need_word(what)?;
-        w.parse::<f64>()
-            .map_err(|_| self.err_at(p + 1, format!("{what}: '{w}' is not a number")))
+        w.parse::<f64>().map_err(|_| self.err_at(p + 1, format!("{what}: '{w}' is not a number")))
     }
     /// The rest of the current line (without the newline), consuming it.
     fn rest_of_line(&mut self) -> &'a [u8] {
@@ -94,16 +81,11 @@ impl<'a> Lex<'a> {
         if self.binary {
             // Binary data begins after the newline that ends the keyword line.
             let _ = self.rest_of_line();
-            let nbytes = n
-                .checked_mul(t.size())
-                .ok_or_else(|| self.err(format!("{what}: count {n} too large")))?;
+            let nbytes = n.checked_mul(t.size()).ok_or_else(|| self.err(format!("{what}: count {n} too large")))?;
             if self.b.len() - self.pos < nbytes {
                 return Err(GeomError::Truncated {
                     path: self.path.to_path_buf(),
-                    msg: format!(
-                        "{what}: needs {nbytes} bytes of binary data, {} left",
-                        self.b.len() - self.pos
-                    ),
+                    msg: format!("{what}: needs {nbytes} bytes of binary data, {} left", self.b.len() - self.pos),
                 });
             }
             let v = binary::values_from_bytes(&self.b[self.pos..self.pos + nbytes], t, true);
@@ -212,11 +194,7 @@ fn parse_type(lx: &Lex<'_>, w: &str) -> Result<ScalarType, GeomError> {
 }
 
 /// Cells of a `CELLS`/`POLYGONS`/… section: classic count-prefixed or 5.1 OFFSETS/CONNECTIVITY.
-fn read_cell_section(
-    lx: &mut Lex<'_>,
-    keyword: &str,
-    npoints: usize,
-) -> Result<(Vec<usize>, Vec<u32>), GeomError> {
+fn read_cell_section(lx: &mut Lex<'_>, keyword: &str, npoints: usize) -> Result<(Vec<usize>, Vec<u32>), GeomError> {
     let a = lx.count(&format!("{keyword} count"))?;
     let b = lx.count(&format!("{keyword} size"))?;
     let mut offsets = Vec::new();
@@ -234,9 +212,7 @@ fn read_cell_section(
         }
         let t = lx.need_word("CONNECTIVITY type")?;
         let t = parse_type(lx, &t)?;
-        let c = lx
-            .values(b, t, &format!("{keyword} CONNECTIVITY"))?
-            .to_i64_vec();
+        let c = lx.values(b, t, &format!("{keyword} CONNECTIVITY"))?.to_i64_vec();
         let mut prev = 0i64;
         for (i, &o) in offs.iter().enumerate() {
             if o < prev || o as u64 > c.len() as u64 || (i == 0 && o != 0) {
@@ -284,20 +260,15 @@ fn read_cell_section(
             }
             let n = v[i];
             if n < 0 || (i as i64 + 1 + n) as usize > v.len() {
-                return Err(lx.err_at(
-                    kw_pos,
-                    format!("{keyword}: cell {cell} claims {n} points, past the {b} listed values"),
-                ));
+                return Err(
+                    lx.err_at(kw_pos, format!("{keyword}: cell {cell} claims {n} points, past the {b} listed values"))
+                );
             }
             for &p in &v[i + 1..i + 1 + n as usize] {
                 if p < 0 || p as u64 >= npoints as u64 {
                     return Err(GeomError::IndexOutOfRange {
                         path: lx.path.to_path_buf(),
-                        line: if lx.binary {
-                            None
-                        } else {
-                            Some(line_of(lx.b, kw_pos))
-                        },
+                        line: if lx.binary { None } else { Some(line_of(lx.b, kw_pos)) },
                         entity: format!("{keyword} cell {cell}"),
                         index: p,
                         count: npoints,
@@ -321,11 +292,7 @@ fn read_cell_section(
 }
 
 /// Attribute data after `POINT_DATA n` / `CELL_DATA n`, up to the next section keyword.
-fn read_attribute_block(
-    lx: &mut Lex<'_>,
-    n: usize,
-    into: &mut Attributes,
-) -> Result<(), GeomError> {
+fn read_attribute_block(lx: &mut Lex<'_>, n: usize, into: &mut Attributes) -> Result<(), GeomError> {
     loop {
         let Some(w) = lx.peek_word() else {
             return Ok(());
@@ -341,16 +308,13 @@ fn read_attribute_block(
                 let save = lx.pos;
                 let rest = String::from_utf8_lossy(lx.rest_of_line()).into_owned();
                 let comps = match rest.split_ascii_whitespace().next() {
-                    Some(c) => c.parse::<usize>().map_err(|_| {
-                        lx.err_at(save, format!("SCALARS {name}: bad component count '{c}'"))
-                    })?,
+                    Some(c) => c
+                        .parse::<usize>()
+                        .map_err(|_| lx.err_at(save, format!("SCALARS {name}: bad component count '{c}'")))?,
                     None => 1,
                 };
                 if comps == 0 || comps > 4 {
-                    return Err(lx.err_at(
-                        save,
-                        format!("SCALARS {name}: {comps} components (1–4 allowed)"),
-                    ));
+                    return Err(lx.err_at(save, format!("SCALARS {name}: {comps} components (1–4 allowed)")));
                 }
                 if lx.peek_word() == Some(b"LOOKUP_TABLE") {
                     lx.word();
@@ -375,11 +339,7 @@ fn read_attribute_block(
                 lx.word();
                 let name = decode_name(&lx.need_word("COLOR_SCALARS name")?);
                 let comps = lx.count("COLOR_SCALARS components")?;
-                let t = if lx.binary {
-                    ScalarType::UInt8
-                } else {
-                    ScalarType::Float32
-                };
+                let t = if lx.binary { ScalarType::UInt8 } else { ScalarType::Float32 };
                 let v = lx.values(n.saturating_mul(comps), t, &format!("COLOR_SCALARS {name}"))?;
                 into.set(DataArray::new(name, comps.max(1), v));
             }
@@ -389,11 +349,7 @@ fn read_attribute_block(
                 let comps = lx.count("TEXTURE_COORDINATES dimension")?;
                 let t = lx.need_word("TEXTURE_COORDINATES type")?;
                 let t = parse_type(lx, &t)?;
-                let v = lx.values(
-                    n.saturating_mul(comps),
-                    t,
-                    &format!("TEXTURE_COORDINATES {name}"),
-                )?;
+                let v = lx.values(n.saturating_mul(comps), t, &format!("TEXTURE_COORDINATES {name}"))?;
                 into.set(DataArray::new(name, comps.max(1), v));
             }
             "LOOKUP_TABLE" => {
@@ -401,11 +357,7 @@ fn read_attribute_block(
                 lx.word();
                 lx.need_word("LOOKUP_TABLE name")?;
                 let k = lx.count("LOOKUP_TABLE size")?;
-                let t = if lx.binary {
-                    ScalarType::UInt8
-                } else {
-                    ScalarType::Float32
-                };
+                let t = if lx.binary { ScalarType::UInt8 } else { ScalarType::Float32 };
                 lx.values(k.saturating_mul(4), t, "LOOKUP_TABLE")?;
             }
             "FIELD" => {
@@ -463,12 +415,7 @@ fn skip_metadata(lx: &mut Lex<'_>) {
 
 /// Read a legacy `.vtk` file from memory.
 pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
-    let mut lx = Lex {
-        b,
-        pos: 0,
-        path,
-        binary: false,
-    };
+    let mut lx = Lex { b, pos: 0, path, binary: false };
     let first = String::from_utf8_lossy(lx.rest_of_line()).into_owned();
     if !first.trim_start().starts_with("# vtk DataFile") {
         return Err(GeomError::Parse {
@@ -504,16 +451,9 @@ pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
                 let n = lx.count("POINTS count")?;
                 let t = lx.need_word("POINTS type")?;
                 let t = parse_type(&lx, &t)?;
-                coord_type = if t == ScalarType::Float32 {
-                    CoordType::Float32
-                } else {
-                    CoordType::Float64
-                };
+                coord_type = if t == ScalarType::Float32 { CoordType::Float32 } else { CoordType::Float64 };
                 let v = lx.values(n.saturating_mul(3), t, "POINTS")?.to_f64_vec();
-                points = v
-                    .chunks_exact(3)
-                    .map(|c| P3::new(c[0], c[1], c[2]))
-                    .collect();
+                points = v.chunks_exact(3).map(|c| P3::new(c[0], c[1], c[2])).collect();
             }
             "CELLS" | "VERTICES" | "LINES" | "POLYGONS" | "TRIANGLE_STRIPS" => {
                 let (o, c) = read_cell_section(&mut lx, &w, points.len())?;
@@ -525,15 +465,9 @@ pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
             }
             "POINT_DATA" => {
                 let n = lx.count("POINT_DATA count")?;
-                let expected = if kind == "STRUCTURED_POINTS" {
-                    dims[0] * dims[1] * dims[2]
-                } else {
-                    points.len()
-                };
+                let expected = if kind == "STRUCTURED_POINTS" { dims[0] * dims[1] * dims[2] } else { points.len() };
                 if n != expected {
-                    return Err(lx.err(format!(
-                        "POINT_DATA {n}, but the data set has {expected} points"
-                    )));
+                    return Err(lx.err(format!("POINT_DATA {n}, but the data set has {expected} points")));
                 }
                 read_attribute_block(&mut lx, n, &mut point_data)?;
             }
@@ -542,9 +476,7 @@ pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
                 read_attribute_block(&mut lx, n, &mut cell_data)?;
                 let expected: usize = sections.iter().map(|s| s.1.len() - 1).sum();
                 if kind != "STRUCTURED_POINTS" && n != expected {
-                    return Err(lx.err(format!(
-                        "CELL_DATA {n}, but the data set has {expected} cells"
-                    )));
+                    return Err(lx.err(format!("CELL_DATA {n}, but the data set has {expected} cells")));
                 }
             }
             "FIELD" => {
@@ -559,11 +491,7 @@ pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
                 for d in &mut dims {
                     *d = lx.count("DIMENSIONS")?;
                 }
-                if dims[0]
-                    .checked_mul(dims[1])
-                    .and_then(|v| v.checked_mul(dims[2]))
-                    .is_none_or(|v| v > 1 << 40)
-                {
+                if dims[0].checked_mul(dims[1]).and_then(|v| v.checked_mul(dims[2])).is_none_or(|v| v > 1 << 40) {
                     return Err(lx.err(format!("DIMENSIONS {dims:?} are too large")));
                 }
                 have_dims = true;
@@ -578,12 +506,7 @@ pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
                     *s = lx.float("SPACING")?;
                 }
             }
-            o => {
-                return Err(lx.err(format!(
-                    "unexpected keyword '{}'",
-                    o.chars().take(40).collect::<String>()
-                )))
-            }
+            o => return Err(lx.err(format!("unexpected keyword '{}'", o.chars().take(40).collect::<String>()))),
         }
     }
     match kind.as_str() {
@@ -605,13 +528,9 @@ pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
             }
             let mut kinds = Vec::with_capacity(nc);
             for (i, &t) in types.iter().enumerate() {
-                let k = u8::try_from(t)
-                    .ok()
-                    .and_then(CellKind::from_vtk_type)
-                    .ok_or_else(|| GeomError::Unsupported {
-                        path: path.to_path_buf(),
-                        msg: format!("cell {i} has VTK cell type {t}"),
-                    })?;
+                let k = u8::try_from(t).ok().and_then(CellKind::from_vtk_type).ok_or_else(|| {
+                    GeomError::Unsupported { path: path.to_path_buf(), msg: format!("cell {i} has VTK cell type {t}") }
+                })?;
                 let len = offsets[i + 1] - offsets[i];
                 if !k.accepts_node_count(len) {
                     return Err(GeomError::Parse {
@@ -634,12 +553,7 @@ pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
             }))
         }
         "POLYDATA" => {
-            let mut s = TriSurface {
-                points,
-                coord_type,
-                point_data,
-                ..Default::default()
-            };
+            let mut s = TriSurface { points, coord_type, point_data, ..Default::default() };
             // VTK orders polydata cells verts, lines, polys, strips regardless of section order in the file.
             let mut src = Vec::new();
             let get = |k: &str| sections.iter().find(|s| s.0 == k);
@@ -700,32 +614,16 @@ pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
                 }
             }
             check_len(path, &cell_data, cell, "CELL_DATA")?;
-            s.cell_data = if expanded {
-                cell_data.select_tuples(&src)
-            } else {
-                cell_data
-            };
+            s.cell_data = if expanded { cell_data.select_tuples(&src) } else { cell_data };
             Ok(Dataset::PolyData(s))
         }
         "STRUCTURED_POINTS" => {
             if !have_dims {
-                return Err(GeomError::Parse {
-                    path: path.to_path_buf(),
-                    line: None,
-                    msg: "no DIMENSIONS".into(),
-                });
+                return Err(GeomError::Parse { path: path.to_path_buf(), line: None, msg: "no DIMENSIONS".into() });
             }
-            Ok(Dataset::Image(ImageData {
-                origin,
-                spacing,
-                dims,
-                point_data,
-            }))
+            Ok(Dataset::Image(ImageData { origin, spacing, dims, point_data }))
         }
-        o => Err(GeomError::Unsupported {
-            path: path.to_path_buf(),
-            msg: format!("legacy DATASET {o}"),
-        }),
+        o => Err(GeomError::Unsupported { path: path.to_path_buf(), msg: format!("legacy DATASET {o}") }),
     }
 }
 
@@ -765,21 +663,13 @@ impl Out {
             let per = per_line.max(1);
             for i in 0..n {
                 self.text(&binary::fmt_value(v, i));
-                self.b.push(if (i + 1) % per == 0 || i + 1 == n {
-                    b'\n'
-                } else {
-                    b' '
-                });
+                self.b.push(if (i + 1) % per == 0 || i + 1 == n { b'\n' } else { b' ' });
             }
         }
     }
     /// Classic layout: `KW ncells size` then per cell `n id_1 … id_n` (Int32).
     fn cells(&mut self, kw: &str, offsets: &[usize], conn: &[u32]) {
-        let offs: Vec<usize> = if offsets.is_empty() {
-            vec![0]
-        } else {
-            offsets.to_vec()
-        };
+        let offs: Vec<usize> = if offsets.is_empty() { vec![0] } else { offsets.to_vec() };
         let ncells = offs.len() - 1;
         let mut v = Vec::with_capacity(ncells + conn.len());
         for w in offs.windows(2) {
@@ -839,23 +729,16 @@ impl Out {
 
 fn points_values(p: &[P3], ct: CoordType) -> ArrayValues {
     match ct {
-        CoordType::Float32 => ArrayValues::Float32(
-            p.iter()
-                .flat_map(|q| [q.x as f32, q.y as f32, q.z as f32])
-                .collect(),
-        ),
-        CoordType::Float64 => {
-            ArrayValues::Float64(p.iter().flat_map(|q| [q.x, q.y, q.z]).collect())
+        CoordType::Float32 => {
+            ArrayValues::Float32(p.iter().flat_map(|q| [q.x as f32, q.y as f32, q.z as f32]).collect())
         }
+        CoordType::Float64 => ArrayValues::Float64(p.iter().flat_map(|q| [q.x, q.y, q.z]).collect()),
     }
 }
 
 fn header(d: &str, opts: &WriteOptions) -> Out {
     let binary = opts.encoding != Encoding::Ascii;
-    let mut o = Out {
-        b: Vec::new(),
-        binary,
-    };
+    let mut o = Out { b: Vec::new(), binary };
     o.text("# vtk DataFile Version 4.2\nmsml\n");
     o.text(if binary { "BINARY\n" } else { "ASCII\n" });
     o.text(&format!("DATASET {d}\n"));
@@ -868,18 +751,11 @@ pub(crate) fn bytes(d: &Dataset, opts: &WriteOptions) -> Vec<u8> {
         Dataset::Unstructured(g) => {
             let mut o = header("UNSTRUCTURED_GRID", opts);
             let pv = points_values(&g.points, g.coord_type);
-            o.text(&format!(
-                "POINTS {} {}\n",
-                g.points.len(),
-                legacy_name(pv.scalar_type())
-            ));
+            o.text(&format!("POINTS {} {}\n", g.points.len(), legacy_name(pv.scalar_type())));
             o.values(&pv, 9);
             o.cells("CELLS", &g.offsets, &g.connectivity);
             o.text(&format!("CELL_TYPES {}\n", g.kinds.len()));
-            o.values(
-                &ArrayValues::Int32(g.kinds.iter().map(|k| k.vtk_type() as i32).collect()),
-                9,
-            );
+            o.values(&ArrayValues::Int32(g.kinds.iter().map(|k| k.vtk_type() as i32).collect()), 9);
             o.attributes("POINT_DATA", g.points.len(), &g.point_data);
             o.attributes("CELL_DATA", g.num_cells(), &g.cell_data);
             o.b
@@ -887,11 +763,7 @@ pub(crate) fn bytes(d: &Dataset, opts: &WriteOptions) -> Vec<u8> {
         Dataset::PolyData(s) => {
             let mut o = header("POLYDATA", opts);
             let pv = points_values(&s.points, s.coord_type);
-            o.text(&format!(
-                "POINTS {} {}\n",
-                s.points.len(),
-                legacy_name(pv.scalar_type())
-            ));
+            o.text(&format!("POINTS {} {}\n", s.points.len(), legacy_name(pv.scalar_type())));
             o.values(&pv, 9);
             let flat = |c: &[Vec<u32>]| {
                 let mut off = vec![0];
@@ -921,16 +793,9 @@ pub(crate) fn bytes(d: &Dataset, opts: &WriteOptions) -> Vec<u8> {
         }
         Dataset::Image(im) => {
             let mut o = header("STRUCTURED_POINTS", opts);
-            o.text(&format!(
-                "DIMENSIONS {} {} {}\n",
-                im.dims[0], im.dims[1], im.dims[2]
-            ));
+            o.text(&format!("DIMENSIONS {} {} {}\n", im.dims[0], im.dims[1], im.dims[2]));
             let f3 = |a: [f64; 3]| a.iter().map(|&v| fmt_f64(v)).collect::<Vec<_>>().join(" ");
-            o.text(&format!(
-                "SPACING {}\nORIGIN {}\n",
-                f3(im.spacing),
-                f3(im.origin)
-            ));
+            o.text(&format!("SPACING {}\nORIGIN {}\n", f3(im.spacing), f3(im.origin)));
             o.attributes("POINT_DATA", im.num_voxels(), &im.point_data);
             o.b
         }

@@ -60,11 +60,7 @@ pub enum Format {
 impl Format {
     /// The format of a path, from its extension (case-insensitive).
     pub fn from_path(path: &Path) -> Result<Format, GeomError> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .unwrap_or("")
-            .to_ascii_lowercase();
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
         Ok(match ext.as_str() {
             "vtp" => Format::Vtp,
             "vtu" => Format::Vtu,
@@ -160,26 +156,16 @@ impl Default for WriteOptions {
 impl WriteOptions {
     /// Ascii output (the `--ascii` debugging style).
     pub fn ascii() -> Self {
-        WriteOptions {
-            encoding: Encoding::Ascii,
-            compression: Compression::None,
-            ..Default::default()
-        }
+        WriteOptions { encoding: Encoding::Ascii, compression: Compression::None, ..Default::default() }
     }
     /// The given encoding with the other defaults.
     pub fn with_encoding(encoding: Encoding) -> Self {
-        WriteOptions {
-            encoding,
-            ..Default::default()
-        }
+        WriteOptions { encoding, ..Default::default() }
     }
 }
 
 fn io_err(path: &Path, e: std::io::Error) -> GeomError {
-    GeomError::Io {
-        path: path.to_path_buf(),
-        source: e,
-    }
+    GeomError::Io { path: path.to_path_buf(), source: e }
 }
 
 /// Write `bytes` to `path`; on failure remove what was written.
@@ -214,18 +200,12 @@ pub fn read_from_bytes(bytes: &[u8], format: Format) -> Result<Dataset, GeomErro
 }
 
 /// [`read_from_bytes`] with the file name to use in errors.
-pub fn read_from_bytes_named(
-    bytes: &[u8],
-    format: Format,
-    path: &Path,
-) -> Result<Dataset, GeomError> {
+pub fn read_from_bytes_named(bytes: &[u8], format: Format, path: &Path) -> Result<Dataset, GeomError> {
     match format {
         Format::Vtp | Format::Vtu | Format::Vti | Format::Pvtu => vtk_xml::read_bytes(path, bytes),
         Format::LegacyVtk => legacy::read_bytes(path, bytes),
         Format::Stl => stl::read_bytes(path, bytes),
-        Format::Inp => Ok(Dataset::Unstructured(
-            inp::parse(bytes, path, &inp::InpReadOptions::default())?.to_grid(),
-        )),
+        Format::Inp => Ok(Dataset::Unstructured(inp::parse(bytes, path, &inp::InpReadOptions::default())?.to_grid())),
     }
 }
 
@@ -277,26 +257,17 @@ pub fn read_tet_mesh(path: &Path) -> Result<TetMesh, GeomError> {
 
 /// [`read_tet_mesh`] that drops non-tet cells (and their cell-data tuples).
 pub fn read_tet_mesh_lenient(path: &Path) -> Result<TetMesh, GeomError> {
-    read_tet_mesh_with(
-        path,
-        &TetReadOptions {
-            skip_non_tet_cells: true,
-        },
-    )
+    read_tet_mesh_with(path, &TetReadOptions { skip_non_tet_cells: true })
 }
 
 /// [`read_tet_mesh`] with options.
 pub fn read_tet_mesh_with(path: &Path, opts: &TetReadOptions) -> Result<TetMesh, GeomError> {
     match read(path)? {
-        Dataset::Unstructured(g) => {
-            g.to_tet_mesh(opts.skip_non_tet_cells)
-                .map_err(|c| GeomError::WrongKind {
-                    path: path.to_path_buf(),
-                    expected: "tetrahedra only (use read_tet_mesh_lenient to drop other cells)"
-                        .into(),
-                    found: c.to_string(),
-                })
-        }
+        Dataset::Unstructured(g) => g.to_tet_mesh(opts.skip_non_tet_cells).map_err(|c| GeomError::WrongKind {
+            path: path.to_path_buf(),
+            expected: "tetrahedra only (use read_tet_mesh_lenient to drop other cells)".into(),
+            found: c.to_string(),
+        }),
         other => Err(GeomError::WrongKind {
             path: path.to_path_buf(),
             expected: "a tetrahedral mesh".into(),
@@ -328,10 +299,7 @@ enum DataRef<'a> {
 }
 
 fn invalid(path: &Path, msg: String) -> GeomError {
-    GeomError::InvalidData {
-        path: path.to_path_buf(),
-        msg,
-    }
+    GeomError::InvalidData { path: path.to_path_buf(), msg }
 }
 
 fn check_attrs(path: &Path, a: &Attributes, n: usize, what: &str) -> Result<(), GeomError> {
@@ -354,10 +322,7 @@ fn check_attrs(path: &Path, a: &Attributes, n: usize, what: &str) -> Result<(), 
 fn check_surface(path: &Path, s: &TriSurface) -> Result<(), GeomError> {
     let n = s.points.len();
     let bad = |what: &str, i: usize, p: u32| {
-        invalid(
-            path,
-            format!("{what} {i} refers to point {p}, but there are only {n} points"),
-        )
+        invalid(path, format!("{what} {i} refers to point {p}, but there are only {n} points"))
     };
     for (i, t) in s.triangles.iter().enumerate() {
         if let Some(&p) = t.iter().find(|&&p| p as usize >= n) {
@@ -386,10 +351,7 @@ fn check(path: &Path, d: &DataRef<'_>) -> Result<(), GeomError> {
             for (i, &k) in g.kinds.iter().enumerate() {
                 let len = g.offsets[i + 1] - g.offsets[i];
                 if !k.accepts_node_count(len) {
-                    return Err(invalid(
-                        path,
-                        format!("cell {i} is a {k:?} with {len} points"),
-                    ));
+                    return Err(invalid(path, format!("cell {i} is a {k:?} with {len} points")));
                 }
             }
             Ok(())
@@ -406,48 +368,31 @@ fn wrong(path: &Path, f: Format, found: &str) -> GeomError {
     }
 }
 
-fn encode(
-    path: &Path,
-    d: &DataRef<'_>,
-    f: Format,
-    opts: &WriteOptions,
-) -> Result<Vec<u8>, GeomError> {
+fn encode(path: &Path, d: &DataRef<'_>, f: Format, opts: &WriteOptions) -> Result<Vec<u8>, GeomError> {
     check(path, d)?;
     Ok(match (f, d) {
         (Format::Vtp, DataRef::Poly(s)) => vtk_xml::vtp_bytes(s, opts),
         (Format::Vtp, DataRef::Grid(g)) => {
-            let s = g
-                .to_surface()
-                .map_err(|c| wrong(path, f, &format!("a volume cell ({c})")))?;
+            let s = g.to_surface().map_err(|c| wrong(path, f, &format!("a volume cell ({c})")))?;
             vtk_xml::vtp_bytes(&s, opts)
         }
         (Format::Vtu, DataRef::Grid(g)) => vtk_xml::vtu_bytes(g, opts),
         (Format::Vtu, DataRef::Poly(s)) => vtk_xml::vtu_bytes(&s.to_grid(), opts),
         (Format::Vti, DataRef::Image(i)) => vtk_xml::vti_bytes(i, opts),
-        (Format::LegacyVtk, DataRef::Poly(s)) => {
-            legacy::bytes(&Dataset::PolyData((*s).clone()), opts)
-        }
-        (Format::LegacyVtk, DataRef::Grid(g)) => {
-            legacy::bytes(&Dataset::Unstructured((*g).clone()), opts)
-        }
-        (Format::LegacyVtk, DataRef::Image(i)) => {
-            legacy::bytes(&Dataset::Image((*i).clone()), opts)
-        }
+        (Format::LegacyVtk, DataRef::Poly(s)) => legacy::bytes(&Dataset::PolyData((*s).clone()), opts),
+        (Format::LegacyVtk, DataRef::Grid(g)) => legacy::bytes(&Dataset::Unstructured((*g).clone()), opts),
+        (Format::LegacyVtk, DataRef::Image(i)) => legacy::bytes(&Dataset::Image((*i).clone()), opts),
         (Format::Stl, DataRef::Poly(s)) => stl::bytes(s, opts, path)?,
         (Format::Stl, DataRef::Grid(g)) => {
-            let s = g
-                .to_surface()
-                .map_err(|c| wrong(path, f, &format!("a volume cell ({c})")))?;
+            let s = g.to_surface().map_err(|c| wrong(path, f, &format!("a volume cell ({c})")))?;
             stl::bytes(&s, opts, path)?
         }
-        (Format::Inp, DataRef::Grid(g)) => inp::to_bytes(
-            &inp::UcdMesh::from_grid(g, opts.default_material, path)?,
-            opts.ucd_data_sections,
-        ),
-        (Format::Inp, DataRef::Poly(s)) => inp::to_bytes(
-            &inp::UcdMesh::from_grid(&s.to_grid(), opts.default_material, path)?,
-            opts.ucd_data_sections,
-        ),
+        (Format::Inp, DataRef::Grid(g)) => {
+            inp::to_bytes(&inp::UcdMesh::from_grid(g, opts.default_material, path)?, opts.ucd_data_sections)
+        }
+        (Format::Inp, DataRef::Poly(s)) => {
+            inp::to_bytes(&inp::UcdMesh::from_grid(&s.to_grid(), opts.default_material, path)?, opts.ucd_data_sections)
+        }
         (Format::Pvtu, DataRef::Grid(_) | DataRef::Poly(_)) => {
             return Err(GeomError::Unsupported {
                 path: path.to_path_buf(),
@@ -512,35 +457,19 @@ pub fn write_pvd(path: &Path, entries: &[(f64, String)]) -> Result<(), GeomError
 
 /// Write `pieces` as `<stem>_<i>.vtu` next to `path` plus the `.pvtu` index at `path`; returns the piece paths.
 /// All pieces must carry the same arrays (names, types, components).
-pub fn write_pvtu(
-    path: &Path,
-    pieces: &[UnstructuredGrid],
-    opts: &WriteOptions,
-) -> Result<Vec<PathBuf>, GeomError> {
+pub fn write_pvtu(path: &Path, pieces: &[UnstructuredGrid], opts: &WriteOptions) -> Result<Vec<PathBuf>, GeomError> {
     let Some(first) = pieces.first() else {
         return Err(invalid(path, "a .pvtu needs at least one piece".into()));
     };
     let sig = |a: &Attributes| {
-        a.arrays
-            .iter()
-            .map(|x| (x.name.clone(), x.components, x.values.scalar_type()))
-            .collect::<Vec<_>>()
+        a.arrays.iter().map(|x| (x.name.clone(), x.components, x.values.scalar_type())).collect::<Vec<_>>()
     };
     for (i, p) in pieces.iter().enumerate() {
-        if sig(&p.point_data) != sig(&first.point_data)
-            || sig(&p.cell_data) != sig(&first.cell_data)
-        {
-            return Err(invalid(
-                path,
-                format!("piece {i} carries other arrays than piece 0"),
-            ));
+        if sig(&p.point_data) != sig(&first.point_data) || sig(&p.cell_data) != sig(&first.cell_data) {
+            return Err(invalid(path, format!("piece {i} carries other arrays than piece 0")));
         }
     }
-    let stem = path
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("piece")
-        .to_string();
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("piece").to_string();
     let dir = path.parent().unwrap_or(Path::new(""));
     let mut names = Vec::new();
     let mut paths = Vec::new();

@@ -21,8 +21,7 @@ impl Welder {
         let key = p.map(|c| if c == 0.0 { 0 } else { c.to_bits() });
         let next = self.points.len() as u32;
         *self.map.entry(key).or_insert_with(|| {
-            self.points
-                .push(P3::new(p[0] as f64, p[1] as f64, p[2] as f64));
+            self.points.push(P3::new(p[0] as f64, p[1] as f64, p[2] as f64));
             next
         })
     }
@@ -30,10 +29,7 @@ impl Welder {
 
 /// Read an STL file from memory (binary when the size matches the triangle count, ascii otherwise).
 pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
-    let mut w = Welder {
-        map: HashMap::new(),
-        points: Vec::new(),
-    };
+    let mut w = Welder { map: HashMap::new(), points: Vec::new() };
     let mut tris = Vec::new();
     let is_binary = b.len() >= 84 && {
         let n = u32::from_le_bytes([b[80], b[81], b[82], b[83]]) as u64;
@@ -49,10 +45,7 @@ pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
             tris.push([w.add(v(0)), w.add(v(1)), w.add(v(2))]);
         }
     } else {
-        let text_start = b
-            .iter()
-            .position(|c| !c.is_ascii_whitespace())
-            .unwrap_or(b.len());
+        let text_start = b.iter().position(|c| !c.is_ascii_whitespace()).unwrap_or(b.len());
         if !b[text_start..].starts_with(b"solid") {
             return Err(if b.len() >= 84 {
                 let n = u32::from_le_bytes([b[80], b[81], b[82], b[83]]) as u64;
@@ -86,11 +79,8 @@ pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
             }
             Some((s, &b[s..*pos]))
         };
-        let err = |at: usize, msg: String| GeomError::Parse {
-            path: path.to_path_buf(),
-            line: Some(line_of(b, at)),
-            msg,
-        };
+        let err =
+            |at: usize, msg: String| GeomError::Parse { path: path.to_path_buf(), line: Some(line_of(b, at)), msg };
         while let Some((at, tok)) = next(&mut pos) {
             match tok {
                 b"vertex" => {
@@ -103,18 +93,9 @@ pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
                             path: path.to_path_buf(),
                             msg: "vertex coordinates missing at end of file".into(),
                         })?;
-                        *c = std::str::from_utf8(t)
-                            .ok()
-                            .and_then(|s| s.parse::<f32>().ok())
-                            .ok_or_else(|| {
-                                err(
-                                    a,
-                                    format!(
-                                        "vertex coordinate '{}' is not a number",
-                                        String::from_utf8_lossy(t)
-                                    ),
-                                )
-                            })?;
+                        *c = std::str::from_utf8(t).ok().and_then(|s| s.parse::<f32>().ok()).ok_or_else(|| {
+                            err(a, format!("vertex coordinate '{}' is not a number", String::from_utf8_lossy(t)))
+                        })?;
                     }
                     corner.push(w.add(p));
                 }
@@ -126,10 +107,7 @@ pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
                     if corner.len() != 3 {
                         return Err(err(
                             at,
-                            format!(
-                                "facet with {} vertices (STL facets are triangles)",
-                                corner.len()
-                            ),
+                            format!("facet with {} vertices (STL facets are triangles)", corner.len()),
                         ));
                     }
                     tris.push([corner[0], corner[1], corner[2]]);
@@ -144,27 +122,17 @@ pub(crate) fn read_bytes(path: &Path, b: &[u8]) -> Result<Dataset, GeomError> {
                 b"facet" | b"normal" | b"loop" | b"endfacet" => {}
                 _ => {
                     // Normal components follow `normal`; anything else numeric is part of that line.
-                    if std::str::from_utf8(tok)
-                        .ok()
-                        .and_then(|s| s.parse::<f32>().ok())
-                        .is_none()
-                    {
+                    if std::str::from_utf8(tok).ok().and_then(|s| s.parse::<f32>().ok()).is_none() {
                         return Err(err(
                             at,
-                            format!(
-                                "unexpected token '{}'",
-                                String::from_utf8_lossy(&tok[..tok.len().min(40)])
-                            ),
+                            format!("unexpected token '{}'", String::from_utf8_lossy(&tok[..tok.len().min(40)])),
                         ));
                     }
                 }
             }
         }
         if in_loop {
-            return Err(GeomError::Truncated {
-                path: path.to_path_buf(),
-                msg: "file ends inside a facet".into(),
-            });
+            return Err(GeomError::Truncated { path: path.to_path_buf(), msg: "file ends inside a facet".into() });
         }
     }
     Ok(Dataset::PolyData(TriSurface {
@@ -186,19 +154,12 @@ fn normal(a: &P3, b: &P3, c: &P3) -> [f32; 3] {
 }
 
 /// Serialise the triangles of `s` as STL (ascii when `opts.encoding` is [`Encoding::Ascii`]).
-pub(crate) fn bytes(
-    s: &TriSurface,
-    opts: &WriteOptions,
-    path: &Path,
-) -> Result<Vec<u8>, GeomError> {
+pub(crate) fn bytes(s: &TriSurface, opts: &WriteOptions, path: &Path) -> Result<Vec<u8>, GeomError> {
     for (i, t) in s.triangles.iter().enumerate() {
         if let Some(&p) = t.iter().find(|&&p| p as usize >= s.points.len()) {
             return Err(GeomError::InvalidData {
                 path: path.to_path_buf(),
-                msg: format!(
-                    "triangle {i} refers to point {p}, but there are only {} points",
-                    s.points.len()
-                ),
+                msg: format!("triangle {i} refers to point {p}, but there are only {} points", s.points.len()),
             });
         }
     }
@@ -209,23 +170,13 @@ pub(crate) fn bytes(
             let [a, b, c] = t.map(|i| s.points[i as usize]);
             let n = normal(&a, &b, &c);
             out.extend_from_slice(
-                format!(
-                    "facet normal {} {} {}\n  outer loop\n",
-                    fmt_f32(n[0]),
-                    fmt_f32(n[1]),
-                    fmt_f32(n[2])
-                )
-                .as_bytes(),
+                format!("facet normal {} {} {}\n  outer loop\n", fmt_f32(n[0]), fmt_f32(n[1]), fmt_f32(n[2]))
+                    .as_bytes(),
             );
             for p in [a, b, c] {
                 out.extend_from_slice(
-                    format!(
-                        "    vertex {} {} {}\n",
-                        fmt_f32(p.x as f32),
-                        fmt_f32(p.y as f32),
-                        fmt_f32(p.z as f32)
-                    )
-                    .as_bytes(),
+                    format!("    vertex {} {} {}\n", fmt_f32(p.x as f32), fmt_f32(p.y as f32), fmt_f32(p.z as f32))
+                        .as_bytes(),
                 );
             }
             out.extend_from_slice(b"  endloop\nendfacet\n");

@@ -34,10 +34,7 @@ struct El {
 
 impl El {
     fn attr(&self, k: &str) -> Option<&str> {
-        self.attrs
-            .iter()
-            .find(|(a, _)| a == k)
-            .map(|(_, v)| v.as_str())
+        self.attrs.iter().find(|(a, _)| a == k).map(|(_, v)| v.as_str())
     }
     fn child(&self, name: &str) -> Option<&El> {
         self.children.iter().find(|c| c.name == name)
@@ -63,43 +60,24 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn parse_err(&self, pos: usize, msg: impl Into<String>) -> GeomError {
-        GeomError::Parse {
-            path: self.path.to_path_buf(),
-            line: Some(line_of(self.src, pos)),
-            msg: msg.into(),
-        }
+        GeomError::Parse { path: self.path.to_path_buf(), line: Some(line_of(self.src, pos)), msg: msg.into() }
     }
     fn usize_attr(&self, el: &El, k: &str, default: Option<usize>) -> Result<usize, GeomError> {
         match el.attr(k) {
-            Some(v) => v.trim().parse::<usize>().map_err(|_| {
-                self.parse_err(
-                    el.pos,
-                    format!("<{}> attribute {k}=\"{v}\" is not a count", el.name),
-                )
-            }),
-            None => default.ok_or_else(|| {
-                self.parse_err(el.pos, format!("<{}> lacks attribute {k}", el.name))
-            }),
+            Some(v) => v
+                .trim()
+                .parse::<usize>()
+                .map_err(|_| self.parse_err(el.pos, format!("<{}> attribute {k}=\"{v}\" is not a count", el.name))),
+            None => default.ok_or_else(|| self.parse_err(el.pos, format!("<{}> lacks attribute {k}", el.name))),
         }
     }
-    fn floats_attr<const N: usize>(
-        &self,
-        el: &El,
-        k: &str,
-        default: [f64; N],
-    ) -> Result<[f64; N], GeomError> {
+    fn floats_attr<const N: usize>(&self, el: &El, k: &str, default: [f64; N]) -> Result<[f64; N], GeomError> {
         let Some(v) = el.attr(k) else {
             return Ok(default);
         };
-        let vals: Vec<f64> = v
-            .split_ascii_whitespace()
-            .filter_map(|t| t.parse().ok())
-            .collect();
+        let vals: Vec<f64> = v.split_ascii_whitespace().filter_map(|t| t.parse().ok()).collect();
         if vals.len() != N || v.split_ascii_whitespace().count() != N {
-            return Err(self.parse_err(
-                el.pos,
-                format!("<{}> attribute {k}=\"{v}\" needs {N} numbers", el.name),
-            ));
+            return Err(self.parse_err(el.pos, format!("<{}> attribute {k}=\"{v}\" needs {N} numbers", el.name)));
         }
         let mut out = [0.0; N];
         out.copy_from_slice(&vals);
@@ -115,22 +93,12 @@ fn rfind(hay: &[u8], needle: &[u8]) -> Option<usize> {
 }
 
 /// Split off `<AppendedData>`: its raw content is binary, so it must not reach the XML parser.
-fn split_appended<'a>(
-    path: &Path,
-    b: &'a [u8],
-) -> Result<(Vec<u8>, Option<Appended<'a>>), GeomError> {
+fn split_appended<'a>(path: &Path, b: &'a [u8]) -> Result<(Vec<u8>, Option<Appended<'a>>), GeomError> {
     let Some(start) = find(b, b"<AppendedData") else {
         return Ok((b.to_vec(), None));
     };
-    let Some(gt) = b[start..]
-        .iter()
-        .position(|&c| c == b'>')
-        .map(|p| start + p)
-    else {
-        return Err(GeomError::Truncated {
-            path: path.to_path_buf(),
-            msg: "<AppendedData tag is not closed".into(),
-        });
+    let Some(gt) = b[start..].iter().position(|&c| c == b'>').map(|p| start + p) else {
+        return Err(GeomError::Truncated { path: path.to_path_buf(), msg: "<AppendedData tag is not closed".into() });
     };
     let tag = String::from_utf8_lossy(&b[start..gt]);
     let raw = !(tag.contains("encoding=\"base64\"") || tag.contains("encoding='base64'"));
@@ -146,9 +114,7 @@ fn split_appended<'a>(
         });
     }
     let data_start = u + 1;
-    let end = rfind(&b[data_start..], b"</AppendedData>")
-        .map(|p| data_start + p)
-        .unwrap_or(b.len());
+    let end = rfind(&b[data_start..], b"</AppendedData>").map(|p| data_start + p).unwrap_or(b.len());
     let mut data = &b[data_start..end];
     if !raw {
         while let Some((last, rest)) = data.split_last() {
@@ -185,12 +151,7 @@ fn el_from(path: &Path, src: &[u8], e: &BytesStart<'_>, pos: usize) -> Result<El
             .into_owned();
         attrs.push((k, v));
     }
-    Ok(El {
-        name,
-        attrs,
-        pos,
-        ..Default::default()
-    })
+    Ok(El { name, attrs, pos, ..Default::default() })
 }
 
 fn parse_dom(path: &Path, xml: &[u8]) -> Result<El, GeomError> {
@@ -250,20 +211,14 @@ fn parse_dom(path: &Path, xml: &[u8]) -> Result<El, GeomError> {
     }
     if stack.len() != 1 {
         let open = stack.last().map(|e| e.name.clone()).unwrap_or_default();
-        return Err(GeomError::Truncated {
-            path: path.to_path_buf(),
-            msg: format!("element <{open}> is not closed"),
-        });
+        return Err(GeomError::Truncated { path: path.to_path_buf(), msg: format!("element <{open}> is not closed") });
     }
     let root = stack.pop().unwrap_or_default();
-    root.children
-        .into_iter()
-        .find(|c| c.name == "VTKFile")
-        .ok_or_else(|| GeomError::Parse {
-            path: path.to_path_buf(),
-            line: None,
-            msg: "no <VTKFile> element".into(),
-        })
+    root.children.into_iter().find(|c| c.name == "VTKFile").ok_or_else(|| GeomError::Parse {
+        path: path.to_path_buf(),
+        line: None,
+        msg: "no <VTKFile> element".into(),
+    })
 }
 
 // ------------------------------------------------------------------------------------------------------------
@@ -282,10 +237,7 @@ pub(crate) fn read_bytes(path: &Path, bytes: &[u8]) -> Result<Dataset, GeomError
             None | Some("UInt32") => 4,
             Some("UInt64") => 8,
             Some(o) => {
-                return Err(GeomError::Unsupported {
-                    path: path.to_path_buf(),
-                    msg: format!("header_type=\"{o}\""),
-                })
+                return Err(GeomError::Unsupported { path: path.to_path_buf(), msg: format!("header_type=\"{o}\"") })
             }
         },
         compressed: match root.attr("compressor") {
@@ -302,9 +254,8 @@ pub(crate) fn read_bytes(path: &Path, bytes: &[u8]) -> Result<Dataset, GeomError
         appended,
     };
     let ty = root.attr("type").unwrap_or("");
-    let body = root
-        .child(ty)
-        .ok_or_else(|| ctx.parse_err(root.pos, format!("<VTKFile type=\"{ty}\"> has no <{ty}>")))?;
+    let body =
+        root.child(ty).ok_or_else(|| ctx.parse_err(root.pos, format!("<VTKFile type=\"{ty}\"> has no <{ty}>")))?;
     match ty {
         "PolyData" => {
             let mut pieces = Vec::new();
@@ -325,39 +276,26 @@ pub(crate) fn read_bytes(path: &Path, bytes: &[u8]) -> Result<Dataset, GeomError
             path: path.to_path_buf(),
             msg: "a .pvtu index needs its piece files; read it from disk with io::read_pvtu".into(),
         }),
-        o => Err(GeomError::Unsupported {
-            path: path.to_path_buf(),
-            msg: format!("VTKFile type \"{o}\""),
-        }),
+        o => Err(GeomError::Unsupported { path: path.to_path_buf(), msg: format!("VTKFile type \"{o}\"") }),
     }
 }
 
 fn read_array(ctx: &Ctx<'_>, el: &El, expected: Option<usize>) -> Result<DataArray, GeomError> {
     let name = el.attr("Name").unwrap_or("").to_string();
-    let tname = el
-        .attr("type")
-        .ok_or_else(|| ctx.parse_err(el.pos, format!("DataArray '{name}' lacks type")))?;
+    let tname = el.attr("type").ok_or_else(|| ctx.parse_err(el.pos, format!("DataArray '{name}' lacks type")))?;
     let t = ScalarType::from_vtk_name(tname).ok_or_else(|| GeomError::Unsupported {
         path: ctx.path.to_path_buf(),
         msg: format!("DataArray '{name}' has type \"{tname}\""),
     })?;
     let comps = ctx.usize_attr(el, "NumberOfComponents", Some(1))?;
     if comps == 0 {
-        return Err(ctx.parse_err(
-            el.pos,
-            format!("DataArray '{name}' has NumberOfComponents=\"0\""),
-        ));
+        return Err(ctx.parse_err(el.pos, format!("DataArray '{name}' has NumberOfComponents=\"0\"")));
     }
     let format = el.attr("format").unwrap_or("ascii");
     let values = match format {
-        "ascii" => binary::parse_ascii_values(
-            &el.text,
-            t,
-            ctx.path,
-            ctx.src,
-            el.text_pos,
-            &format!("DataArray '{name}'"),
-        )?,
+        "ascii" => {
+            binary::parse_ascii_values(&el.text, t, ctx.path, ctx.src, el.text_pos, &format!("DataArray '{name}'"))?
+        }
         "binary" | "appended" => {
             let br = BlockReader {
                 path: ctx.path,
@@ -368,21 +306,11 @@ fn read_array(ctx: &Ctx<'_>, el: &El, expected: Option<usize>) -> Result<DataArr
             };
             let stripped: Vec<u8>;
             let bytes = if format == "binary" {
-                stripped = el
-                    .text
-                    .iter()
-                    .copied()
-                    .filter(|c| !c.is_ascii_whitespace())
-                    .collect();
+                stripped = el.text.iter().copied().filter(|c| !c.is_ascii_whitespace()).collect();
                 br.read(BinSource::Base64(&stripped))?
             } else {
                 let app = ctx.appended.as_ref().ok_or_else(|| {
-                    ctx.parse_err(
-                        el.pos,
-                        format!(
-                            "DataArray '{name}' is appended but the file has no <AppendedData>"
-                        ),
-                    )
+                    ctx.parse_err(el.pos, format!("DataArray '{name}' is appended but the file has no <AppendedData>"))
                 })?;
                 let off = ctx.usize_attr(el, "offset", None)?;
                 if off > app.data.len() {
@@ -395,11 +323,7 @@ fn read_array(ctx: &Ctx<'_>, el: &El, expected: Option<usize>) -> Result<DataArr
                     });
                 }
                 let d = &app.data[off..];
-                br.read(if app.raw {
-                    BinSource::Raw(d)
-                } else {
-                    BinSource::Base64(d)
-                })?
+                br.read(if app.raw { BinSource::Raw(d) } else { BinSource::Base64(d) })?
             };
             if bytes.len() % t.size() != 0 {
                 return Err(GeomError::ArraySize {
@@ -416,12 +340,7 @@ fn read_array(ctx: &Ctx<'_>, el: &El, expected: Option<usize>) -> Result<DataArr
     let found = values.len();
     if let Some(e) = expected {
         if found != e {
-            return Err(GeomError::ArraySize {
-                path: ctx.path.to_path_buf(),
-                array: name,
-                expected: e,
-                found,
-            });
+            return Err(GeomError::ArraySize { path: ctx.path.to_path_buf(), array: name, expected: e, found });
         }
     } else if found % comps != 0 {
         return Err(GeomError::ArraySize {
@@ -431,11 +350,7 @@ fn read_array(ctx: &Ctx<'_>, el: &El, expected: Option<usize>) -> Result<DataArr
             found,
         });
     }
-    Ok(DataArray {
-        name,
-        components: comps,
-        values,
-    })
+    Ok(DataArray { name, components: comps, values })
 }
 
 fn read_attributes(ctx: &Ctx<'_>, el: Option<&El>, tuples: usize) -> Result<Attributes, GeomError> {
@@ -443,8 +358,7 @@ fn read_attributes(ctx: &Ctx<'_>, el: Option<&El>, tuples: usize) -> Result<Attr
     if let Some(el) = el {
         for d in el.children_named("DataArray") {
             let comps = ctx.usize_attr(d, "NumberOfComponents", Some(1))?;
-            a.arrays
-                .push(read_array(ctx, d, Some(tuples.saturating_mul(comps)))?);
+            a.arrays.push(read_array(ctx, d, Some(tuples.saturating_mul(comps)))?);
         }
     }
     Ok(a)
@@ -455,34 +369,16 @@ fn read_points(ctx: &Ctx<'_>, piece: &El, n: usize) -> Result<(Vec<P3>, CoordTyp
         if n == 0 {
             return Ok((Vec::new(), CoordType::Float64));
         }
-        return Err(ctx.parse_err(
-            piece.pos,
-            format!("piece with {n} points has no <Points> DataArray"),
-        ));
+        return Err(ctx.parse_err(piece.pos, format!("piece with {n} points has no <Points> DataArray")));
     };
     let mut arr = read_array(ctx, p, Some(n.saturating_mul(3)))?;
     if arr.components != 3 {
-        return Err(ctx.parse_err(
-            p.pos,
-            format!(
-                "Points have NumberOfComponents={}, expected 3",
-                arr.components
-            ),
-        ));
+        return Err(ctx.parse_err(p.pos, format!("Points have NumberOfComponents={}, expected 3", arr.components)));
     }
     arr.name = "Points".into();
-    let ct = if arr.values.scalar_type() == ScalarType::Float32 {
-        CoordType::Float32
-    } else {
-        CoordType::Float64
-    };
+    let ct = if arr.values.scalar_type() == ScalarType::Float32 { CoordType::Float32 } else { CoordType::Float64 };
     let v = arr.values.to_f64_vec();
-    Ok((
-        v.chunks_exact(3)
-            .map(|c| P3::new(c[0], c[1], c[2]))
-            .collect(),
-        ct,
-    ))
+    Ok((v.chunks_exact(3).map(|c| P3::new(c[0], c[1], c[2])).collect(), ct))
 }
 
 /// Offsets and connectivity of one cell section, checked against the point count.
@@ -497,23 +393,14 @@ fn read_cells(
         if count == 0 {
             return Ok((vec![0], Vec::new()));
         }
-        return Err(ctx.parse_err(
-            piece.pos,
-            format!("piece declares {count} {section} cells but has no <{section}>"),
-        ));
+        return Err(ctx.parse_err(piece.pos, format!("piece declares {count} {section} cells but has no <{section}>")));
     };
-    let find_arr = |n: &str| {
-        sec.children_named("DataArray")
-            .find(|d| d.attr("Name") == Some(n))
-    };
+    let find_arr = |n: &str| sec.children_named("DataArray").find(|d| d.attr("Name") == Some(n));
     let (Some(off_el), Some(con_el)) = (find_arr("offsets"), find_arr("connectivity")) else {
         if count == 0 {
             return Ok((vec![0], Vec::new()));
         }
-        return Err(ctx.parse_err(
-            sec.pos,
-            format!("<{section}> lacks the offsets or connectivity DataArray"),
-        ));
+        return Err(ctx.parse_err(sec.pos, format!("<{section}> lacks the offsets or connectivity DataArray")));
     };
     let offs = read_array(ctx, off_el, Some(count))?.values.to_i64_vec();
     let conn = read_array(ctx, con_el, None)?.values.to_i64_vec();
@@ -560,21 +447,12 @@ fn read_cells(
 
 fn read_poly_piece(ctx: &Ctx<'_>, piece: &El) -> Result<TriSurface, GeomError> {
     let np = ctx.usize_attr(piece, "NumberOfPoints", Some(0))?;
-    let counts: Vec<usize> = [
-        "NumberOfVerts",
-        "NumberOfLines",
-        "NumberOfPolys",
-        "NumberOfStrips",
-    ]
-    .iter()
-    .map(|k| ctx.usize_attr(piece, k, Some(0)))
-    .collect::<Result<_, _>>()?;
+    let counts: Vec<usize> = ["NumberOfVerts", "NumberOfLines", "NumberOfPolys", "NumberOfStrips"]
+        .iter()
+        .map(|k| ctx.usize_attr(piece, k, Some(0)))
+        .collect::<Result<_, _>>()?;
     let (points, coord_type) = read_points(ctx, piece, np)?;
-    let mut s = TriSurface {
-        points,
-        coord_type,
-        ..Default::default()
-    };
+    let mut s = TriSurface { points, coord_type, ..Default::default() };
     let (vo, vc) = read_cells(ctx, piece, "Verts", counts[0], np)?;
     let (lo, lc) = read_cells(ctx, piece, "Lines", counts[1], np)?;
     let (po, pc) = read_cells(ctx, piece, "Polys", counts[2], np)?;
@@ -613,11 +491,7 @@ fn read_poly_piece(ctx: &Ctx<'_>, piece: &El) -> Result<TriSurface, GeomError> {
         }
         // Strip triangles alternate orientation; swap every other one to keep a consistent winding.
         for k in 0..c.len() - 2 {
-            s.triangles.push(if k % 2 == 0 {
-                [c[k], c[k + 1], c[k + 2]]
-            } else {
-                [c[k + 1], c[k], c[k + 2]]
-            });
+            s.triangles.push(if k % 2 == 0 { [c[k], c[k + 1], c[k + 2]] } else { [c[k + 1], c[k], c[k + 2]] });
             src.push(cell);
         }
         expanded = true;
@@ -636,28 +510,20 @@ fn read_grid_piece(ctx: &Ctx<'_>, piece: &El) -> Result<UnstructuredGrid, GeomEr
     let (offsets, connectivity) = read_cells(ctx, piece, "Cells", nc, np)?;
     let mut kinds = Vec::new();
     if nc > 0 {
-        let cells = piece
-            .child("Cells")
-            .ok_or_else(|| ctx.parse_err(piece.pos, "no <Cells>"))?;
+        let cells = piece.child("Cells").ok_or_else(|| ctx.parse_err(piece.pos, "no <Cells>"))?;
         let types_el = cells
             .children_named("DataArray")
             .find(|d| d.attr("Name") == Some("types"))
             .ok_or_else(|| ctx.parse_err(cells.pos, "<Cells> lacks the types DataArray"))?;
         let types = read_array(ctx, types_el, Some(nc))?.values.to_i64_vec();
         for (i, &t) in types.iter().enumerate() {
-            let k = u8::try_from(t)
-                .ok()
-                .and_then(CellKind::from_vtk_type)
-                .ok_or_else(|| GeomError::Unsupported {
-                    path: ctx.path.to_path_buf(),
-                    msg: format!("cell {i} has VTK cell type {t}"),
-                })?;
+            let k = u8::try_from(t).ok().and_then(CellKind::from_vtk_type).ok_or_else(|| GeomError::Unsupported {
+                path: ctx.path.to_path_buf(),
+                msg: format!("cell {i} has VTK cell type {t}"),
+            })?;
             let len = offsets[i + 1] - offsets[i];
             if !k.accepts_node_count(len) {
-                return Err(ctx.parse_err(
-                    types_el.pos,
-                    format!("cell {i} is a {k:?} with {len} points"),
-                ));
+                return Err(ctx.parse_err(types_el.pos, format!("cell {i} is a {k:?} with {len} points")));
             }
             kinds.push(k);
         }
@@ -677,11 +543,7 @@ fn read_image(ctx: &Ctx<'_>, body: &El) -> Result<ImageData, GeomError> {
     let whole = ctx.floats_attr::<6>(body, "WholeExtent", [0.0; 6])?;
     let origin = ctx.floats_attr::<3>(body, "Origin", [0.0; 3])?;
     let spacing = ctx.floats_attr::<3>(body, "Spacing", [1.0; 3])?;
-    let dir = ctx.floats_attr::<9>(
-        body,
-        "Direction",
-        [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-    )?;
+    let dir = ctx.floats_attr::<9>(body, "Direction", [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])?;
     if dir != [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0] {
         return Err(GeomError::Unsupported {
             path: ctx.path.to_path_buf(),
@@ -692,10 +554,7 @@ fn read_image(ctx: &Ctx<'_>, body: &El) -> Result<ImageData, GeomError> {
     if pieces.len() != 1 {
         return Err(GeomError::Unsupported {
             path: ctx.path.to_path_buf(),
-            msg: format!(
-                "ImageData with {} pieces (exactly one is supported)",
-                pieces.len()
-            ),
+            msg: format!("ImageData with {} pieces (exactly one is supported)", pieces.len()),
         });
     }
     let piece = pieces[0];
@@ -724,20 +583,10 @@ fn read_image(ctx: &Ctx<'_>, body: &El) -> Result<ImageData, GeomError> {
             point_data.arrays.insert(0, a);
         }
     }
-    Ok(ImageData {
-        origin: org,
-        spacing,
-        dims,
-        point_data,
-    })
+    Ok(ImageData { origin: org, spacing, dims, point_data })
 }
 
-fn merge_attrs(
-    path: &Path,
-    into: &mut Attributes,
-    from: &Attributes,
-    what: &str,
-) -> Result<(), GeomError> {
+fn merge_attrs(path: &Path, into: &mut Attributes, from: &Attributes, what: &str) -> Result<(), GeomError> {
     if into.arrays.len() != from.arrays.len() {
         return Err(GeomError::Unsupported {
             path: path.to_path_buf(),
@@ -748,10 +597,7 @@ fn merge_attrs(
         if a.name != b.name || a.components != b.components || !a.values.append(&b.values) {
             return Err(GeomError::Unsupported {
                 path: path.to_path_buf(),
-                msg: format!(
-                    "{what} array '{}' differs between pieces (name, components or type)",
-                    a.name
-                ),
+                msg: format!("{what} array '{}' differs between pieces (name, components or type)", a.name),
             });
         }
     }
@@ -759,31 +605,20 @@ fn merge_attrs(
 }
 
 /// Concatenate unstructured-grid pieces (points are not welded; piece-interface points stay duplicated).
-pub(crate) fn merge_grids(
-    path: &Path,
-    pieces: Vec<UnstructuredGrid>,
-) -> Result<UnstructuredGrid, GeomError> {
+pub(crate) fn merge_grids(path: &Path, pieces: Vec<UnstructuredGrid>) -> Result<UnstructuredGrid, GeomError> {
     let mut it = pieces.into_iter();
     let Some(mut g) = it.next() else {
-        return Ok(UnstructuredGrid {
-            offsets: vec![0],
-            ..Default::default()
-        });
+        return Ok(UnstructuredGrid { offsets: vec![0], ..Default::default() });
     };
     for p in it {
         let base = g.points.len() as u64;
         if base + p.points.len() as u64 > u32::MAX as u64 {
-            return Err(GeomError::Unsupported {
-                path: path.to_path_buf(),
-                msg: "more than 2^32 points".into(),
-            });
+            return Err(GeomError::Unsupported { path: path.to_path_buf(), msg: "more than 2^32 points".into() });
         }
         let cbase = g.connectivity.len();
         g.points.extend_from_slice(&p.points);
-        g.connectivity
-            .extend(p.connectivity.iter().map(|&c| c + base as u32));
-        g.offsets
-            .extend(p.offsets.iter().skip(1).map(|&o| o + cbase));
+        g.connectivity.extend(p.connectivity.iter().map(|&c| c + base as u32));
+        g.offsets.extend(p.offsets.iter().skip(1).map(|&o| o + cbase));
         g.kinds.extend_from_slice(&p.kinds);
         merge_attrs(path, &mut g.point_data, &p.point_data, "point")?;
         merge_attrs(path, &mut g.cell_data, &p.cell_data, "cell")?;
@@ -811,11 +646,7 @@ fn merge_surfaces(path: &Path, pieces: Vec<TriSurface>) -> Result<TriSurface, Ge
         let sh = |c: &Vec<u32>| c.iter().map(|&i| i + base).collect::<Vec<u32>>();
         s.verts.extend(p.verts.iter().map(sh));
         s.lines.extend(p.lines.iter().map(sh));
-        s.triangles.extend(
-            p.triangles
-                .iter()
-                .map(|t| [t[0] + base, t[1] + base, t[2] + base]),
-        );
+        s.triangles.extend(p.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
         let (nv, nl, nt) = (p.verts.len(), p.lines.len(), p.triangles.len());
         vsrc.extend(cbase..cbase + nv);
         lsrc.extend(cbase + nv..cbase + nv + nl);
@@ -841,18 +672,13 @@ fn merge_surfaces(path: &Path, pieces: Vec<TriSurface>) -> Result<TriSurface, Ge
 
 /// Read a `.pvtu` index and its `.vtu` pieces (paths relative to the index), merged into one grid.
 pub fn read_pvtu(path: &Path) -> Result<UnstructuredGrid, GeomError> {
-    let bytes = std::fs::read(path).map_err(|e| GeomError::Io {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
+    let bytes = std::fs::read(path).map_err(|e| GeomError::Io { path: path.to_path_buf(), source: e })?;
     let root = parse_dom(path, &bytes)?;
-    let body = root
-        .child("PUnstructuredGrid")
-        .ok_or_else(|| GeomError::WrongKind {
-            path: path.to_path_buf(),
-            expected: "a PUnstructuredGrid (.pvtu)".into(),
-            found: format!("VTKFile type \"{}\"", root.attr("type").unwrap_or("")),
-        })?;
+    let body = root.child("PUnstructuredGrid").ok_or_else(|| GeomError::WrongKind {
+        path: path.to_path_buf(),
+        expected: "a PUnstructuredGrid (.pvtu)".into(),
+        found: format!("VTKFile type \"{}\"", root.attr("type").unwrap_or("")),
+    })?;
     let dir = path.parent().unwrap_or(Path::new(""));
     let mut pieces = Vec::new();
     for p in body.children_named("Piece") {
@@ -931,11 +757,7 @@ impl XmlOut<'_> {
         }
     }
     fn array(&mut self, indent: usize, name: &str, comps: usize, v: &ArrayValues) {
-        let mut head = format!(
-            "<DataArray type=\"{}\" Name=\"{}\"",
-            v.scalar_type().vtk_name(),
-            xml_escape(name)
-        );
+        let mut head = format!("<DataArray type=\"{}\" Name=\"{}\"", v.scalar_type().vtk_name(), xml_escape(name));
         if comps != 1 {
             head.push_str(&format!(" NumberOfComponents=\"{comps}\""));
         }
@@ -943,11 +765,7 @@ impl XmlOut<'_> {
             Encoding::Ascii => {
                 head.push_str(" format=\"ascii\">");
                 self.line(indent, &head);
-                let per_line = if comps > 1 {
-                    comps * (6 / comps).max(1)
-                } else {
-                    6
-                };
+                let per_line = if comps > 1 { comps * (6 / comps).max(1) } else { 6 };
                 let n = v.len();
                 let mut i = 0;
                 while i < n {
@@ -972,10 +790,7 @@ impl XmlOut<'_> {
                 self.line(indent, "</DataArray>");
             }
             Encoding::AppendedBase64 | Encoding::AppendedRaw => {
-                head.push_str(&format!(
-                    " format=\"appended\" offset=\"{}\"/>",
-                    self.appended.len()
-                ));
+                head.push_str(&format!(" format=\"appended\" offset=\"{}\"/>", self.appended.len()));
                 self.line(indent, &head);
                 let b = binary::encode_block(
                     &binary::values_to_bytes(v, false),
@@ -1001,10 +816,7 @@ impl XmlOut<'_> {
         // Mark the first array active (VTK accepts Scalars with 1–4 components and Vectors with 3).
         let first = &a.arrays[0];
         match first.components {
-            1..=4 => self.line(
-                indent,
-                &format!("<{tag} Scalars=\"{}\">", xml_escape(&first.name)),
-            ),
+            1..=4 => self.line(indent, &format!("<{tag} Scalars=\"{}\">", xml_escape(&first.name))),
             _ => self.line(indent, &format!("<{tag}>")),
         }
         for arr in &a.arrays {
@@ -1015,39 +827,18 @@ impl XmlOut<'_> {
     fn points(&mut self, indent: usize, pts: &[P3], ct: CoordType) {
         self.line(indent, "<Points>");
         let v = match ct {
-            CoordType::Float32 => ArrayValues::Float32(
-                pts.iter()
-                    .flat_map(|p| [p.x as f32, p.y as f32, p.z as f32])
-                    .collect(),
-            ),
-            CoordType::Float64 => {
-                ArrayValues::Float64(pts.iter().flat_map(|p| [p.x, p.y, p.z]).collect())
+            CoordType::Float32 => {
+                ArrayValues::Float32(pts.iter().flat_map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect())
             }
+            CoordType::Float64 => ArrayValues::Float64(pts.iter().flat_map(|p| [p.x, p.y, p.z]).collect()),
         };
         self.array(indent + 1, "Points", 3, &v);
         self.line(indent, "</Points>");
     }
-    fn cells(
-        &mut self,
-        indent: usize,
-        tag: &str,
-        offsets: &[usize],
-        conn: &[u32],
-        types: Option<Vec<u8>>,
-    ) {
+    fn cells(&mut self, indent: usize, tag: &str, offsets: &[usize], conn: &[u32], types: Option<Vec<u8>>) {
         self.line(indent, &format!("<{tag}>"));
-        self.array(
-            indent + 1,
-            "connectivity",
-            1,
-            &ArrayValues::Int64(conn.iter().map(|&c| c as i64).collect()),
-        );
-        self.array(
-            indent + 1,
-            "offsets",
-            1,
-            &ArrayValues::Int64(offsets.iter().skip(1).map(|&o| o as i64).collect()),
-        );
+        self.array(indent + 1, "connectivity", 1, &ArrayValues::Int64(conn.iter().map(|&c| c as i64).collect()));
+        self.array(indent + 1, "offsets", 1, &ArrayValues::Int64(offsets.iter().skip(1).map(|&o| o as i64).collect()));
         if let Some(t) = types {
             self.array(indent + 1, "types", 1, &ArrayValues::UInt8(t));
         }
@@ -1059,9 +850,7 @@ impl XmlOut<'_> {
             "<VTKFile type=\"{ty}\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"{}\"",
             self.opts.header_type.vtk_name()
         );
-        if self.opts.encoding != Encoding::Ascii
-            && matches!(self.opts.compression, Compression::Zlib { .. })
-        {
+        if self.opts.encoding != Encoding::Ascii && matches!(self.opts.compression, Compression::Zlib { .. }) {
             h.push_str(" compressor=\"vtkZLibDataCompressor\"");
         }
         h.push('>');
@@ -1070,11 +859,7 @@ impl XmlOut<'_> {
     fn finish(mut self) -> Vec<u8> {
         match self.opts.encoding {
             Encoding::AppendedRaw | Encoding::AppendedBase64 => {
-                let enc = if self.opts.encoding == Encoding::AppendedRaw {
-                    "raw"
-                } else {
-                    "base64"
-                };
+                let enc = if self.opts.encoding == Encoding::AppendedRaw { "raw" } else { "base64" };
                 self.line(1, &format!("<AppendedData encoding=\"{enc}\">"));
                 self.out.extend_from_slice(b"    _");
                 let app = std::mem::take(&mut self.appended);
@@ -1101,11 +886,7 @@ fn flat_cells(cells: &[Vec<u32>]) -> (Vec<usize>, Vec<u32>) {
 
 /// Serialise polydata as `.vtp`.
 pub(crate) fn vtp_bytes(s: &TriSurface, opts: &WriteOptions) -> Vec<u8> {
-    let mut w = XmlOut {
-        out: Vec::new(),
-        appended: Vec::new(),
-        opts,
-    };
+    let mut w = XmlOut { out: Vec::new(), appended: Vec::new(), opts };
     w.begin("PolyData");
     w.line(1, "<PolyData>");
     w.line(
@@ -1136,36 +917,15 @@ pub(crate) fn vtp_bytes(s: &TriSurface, opts: &WriteOptions) -> Vec<u8> {
 
 /// Serialise an unstructured grid as `.vtu`.
 pub(crate) fn vtu_bytes(g: &UnstructuredGrid, opts: &WriteOptions) -> Vec<u8> {
-    let mut w = XmlOut {
-        out: Vec::new(),
-        appended: Vec::new(),
-        opts,
-    };
+    let mut w = XmlOut { out: Vec::new(), appended: Vec::new(), opts };
     w.begin("UnstructuredGrid");
     w.line(1, "<UnstructuredGrid>");
-    w.line(
-        2,
-        &format!(
-            "<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
-            g.points.len(),
-            g.num_cells()
-        ),
-    );
+    w.line(2, &format!("<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">", g.points.len(), g.num_cells()));
     w.attributes(3, "PointData", &g.point_data);
     w.attributes(3, "CellData", &g.cell_data);
     w.points(3, &g.points, g.coord_type);
-    let offs: Vec<usize> = if g.offsets.is_empty() {
-        vec![0]
-    } else {
-        g.offsets.clone()
-    };
-    w.cells(
-        3,
-        "Cells",
-        &offs,
-        &g.connectivity,
-        Some(g.kinds.iter().map(|k| k.vtk_type()).collect()),
-    );
+    let offs: Vec<usize> = if g.offsets.is_empty() { vec![0] } else { g.offsets.clone() };
+    w.cells(3, "Cells", &offs, &g.connectivity, Some(g.kinds.iter().map(|k| k.vtk_type()).collect()));
     w.line(2, "</Piece>");
     w.line(1, "</UnstructuredGrid>");
     w.finish()
@@ -1173,31 +933,13 @@ pub(crate) fn vtu_bytes(g: &UnstructuredGrid, opts: &WriteOptions) -> Vec<u8> {
 
 /// Serialise an image as `.vti`.
 pub(crate) fn vti_bytes(im: &ImageData, opts: &WriteOptions) -> Vec<u8> {
-    let mut w = XmlOut {
-        out: Vec::new(),
-        appended: Vec::new(),
-        opts,
-    };
+    let mut w = XmlOut { out: Vec::new(), appended: Vec::new(), opts };
     w.begin("ImageData");
-    let ext = format!(
-        "0 {} 0 {} 0 {}",
-        im.dims[0] as i64 - 1,
-        im.dims[1] as i64 - 1,
-        im.dims[2] as i64 - 1
-    );
-    let f3 = |a: [f64; 3]| {
-        a.iter()
-            .map(|&v| binary::fmt_f64(v))
-            .collect::<Vec<_>>()
-            .join(" ")
-    };
+    let ext = format!("0 {} 0 {} 0 {}", im.dims[0] as i64 - 1, im.dims[1] as i64 - 1, im.dims[2] as i64 - 1);
+    let f3 = |a: [f64; 3]| a.iter().map(|&v| binary::fmt_f64(v)).collect::<Vec<_>>().join(" ");
     w.line(
         1,
-        &format!(
-            "<ImageData WholeExtent=\"{ext}\" Origin=\"{}\" Spacing=\"{}\">",
-            f3(im.origin),
-            f3(im.spacing)
-        ),
+        &format!("<ImageData WholeExtent=\"{ext}\" Origin=\"{}\" Spacing=\"{}\">", f3(im.origin), f3(im.spacing)),
     );
     w.line(2, &format!("<Piece Extent=\"{ext}\">"));
     w.attributes(3, "PointData", &im.point_data);
@@ -1226,10 +968,7 @@ pub(crate) fn pvd_bytes(entries: &[(f64, String)]) -> Vec<u8> {
 
 /// Parse a `.pvd` index into `(time, file)` entries in file order.
 pub fn read_pvd(path: &Path) -> Result<Vec<(f64, String)>, GeomError> {
-    let bytes = std::fs::read(path).map_err(|e| GeomError::Io {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
+    let bytes = std::fs::read(path).map_err(|e| GeomError::Io { path: path.to_path_buf(), source: e })?;
     let root = parse_dom(path, &bytes)?;
     let coll = root.child("Collection").ok_or_else(|| GeomError::Parse {
         path: path.to_path_buf(),
@@ -1256,11 +995,7 @@ pub fn read_pvd(path: &Path) -> Result<Vec<(f64, String)>, GeomError> {
 }
 
 /// Serialise a `.pvtu` index for pieces already written next to it.
-pub(crate) fn pvtu_bytes(
-    template: &UnstructuredGrid,
-    pieces: &[String],
-    opts: &WriteOptions,
-) -> Vec<u8> {
+pub(crate) fn pvtu_bytes(template: &UnstructuredGrid, pieces: &[String], opts: &WriteOptions) -> Vec<u8> {
     let mut s = String::new();
     s.push_str("<?xml version=\"1.0\"?>\n");
     s.push_str(&format!(
@@ -1286,7 +1021,9 @@ pub(crate) fn pvtu_bytes(
         CoordType::Float32 => "Float32",
         CoordType::Float64 => "Float64",
     };
-    s.push_str(&format!("    <PPoints>\n      <PDataArray type=\"{ct}\" Name=\"Points\" NumberOfComponents=\"3\"/>\n    </PPoints>\n"));
+    s.push_str(&format!(
+        "    <PPoints>\n      <PDataArray type=\"{ct}\" Name=\"Points\" NumberOfComponents=\"3\"/>\n    </PPoints>\n"
+    ));
     for p in pieces {
         s.push_str(&format!("    <Piece Source=\"{}\"/>\n", xml_escape(p)));
     }

@@ -51,16 +51,8 @@ impl Bvh {
     /// item id) so the tree is identical on every run.
     pub fn build(boxes: &[([f64; 3], [f64; 3])]) -> Bvh {
         let n = boxes.len();
-        let cent: Vec<[f64; 3]> = boxes
-            .iter()
-            .map(|(l, h)| {
-                [
-                    0.5 * (l[0] + h[0]),
-                    0.5 * (l[1] + h[1]),
-                    0.5 * (l[2] + h[2]),
-                ]
-            })
-            .collect();
+        let cent: Vec<[f64; 3]> =
+            boxes.iter().map(|(l, h)| [0.5 * (l[0] + h[0]), 0.5 * (l[1] + h[1]), 0.5 * (l[2] + h[2])]).collect();
         let mut order: Vec<u32> = (0..n as u32).collect();
         let mut nodes = Vec::with_capacity(2 * n / LEAF_SIZE + 1);
         if n > 0 {
@@ -93,21 +85,12 @@ fn build_rec(
         }
     }
     let me = nodes.len();
-    nodes.push(Node {
-        lo,
-        hi,
-        start_or_right: offset as u32,
-        count: order.len() as u32,
-    });
+    nodes.push(Node { lo, hi, start_or_right: offset as u32, count: order.len() as u32 });
     if order.len() <= LEAF_SIZE {
         return me;
     }
     // Below depth 48 only median splits: bounds the depth by 48 + log2(n) < 128 (the query stack size).
-    let sah = if depth < 48 {
-        sah_split(boxes, cent, order, &clo, &chi)
-    } else {
-        None
-    };
+    let sah = if depth < 48 { sah_split(boxes, cent, order, &clo, &chi) } else { None };
     let mid = match sah {
         Some(m) => m,
         None => {
@@ -120,9 +103,7 @@ fn build_rec(
             }
             let mid = order.len() / 2;
             order.select_nth_unstable_by(mid, |&a, &b| {
-                cent[a as usize][axis]
-                    .total_cmp(&cent[b as usize][axis])
-                    .then(a.cmp(&b))
+                cent[a as usize][axis].total_cmp(&cent[b as usize][axis]).then(a.cmp(&b))
             });
             mid
         }
@@ -178,11 +159,7 @@ fn sah_split(
                 lo[k] = lo[k].min(blo[b][k]);
                 hi[k] = hi[k].max(bhi[b][k]);
             }
-            left_cost[b] = if n > 0 {
-                half_area(&lo, &hi) * n as f64
-            } else {
-                0.0
-            };
+            left_cost[b] = if n > 0 { half_area(&lo, &hi) * n as f64 } else { 0.0 };
         }
         let (mut lo, mut hi, mut n) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3], 0usize);
         for b in (1..BINS).rev() {
@@ -203,8 +180,7 @@ fn sah_split(
     }
     let (_, axis, split) = best?;
     let scale = BINS as f64 / (chi[axis] - clo[axis]);
-    let side =
-        |i: u32| (((cent[i as usize][axis] - clo[axis]) * scale) as usize).min(BINS - 1) >= split;
+    let side = |i: u32| (((cent[i as usize][axis] - clo[axis]) * scale) as usize).min(BINS - 1) >= split;
     let left: Vec<u32> = order.iter().copied().filter(|&i| !side(i)).collect();
     let right: Vec<u32> = order.iter().copied().filter(|&i| side(i)).collect();
     let m = left.len();

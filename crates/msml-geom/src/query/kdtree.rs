@@ -44,11 +44,7 @@ impl PointIndex {
             let p = points[i as usize];
             [p.x, p.y, p.z]
         });
-        Ok(PointIndex {
-            nodes,
-            pts: pts.collect(),
-            ids,
-        })
+        Ok(PointIndex { nodes, pts: pts.collect(), ids })
     }
 
     /// Number of indexed points.
@@ -95,11 +91,8 @@ impl PointIndex {
             return;
         }
         let diff = q[n.axis as usize] - n.split;
-        let (near, far) = if diff <= 0.0 {
-            (ni + 1, n.start_or_right as usize)
-        } else {
-            (n.start_or_right as usize, ni + 1)
-        };
+        let (near, far) =
+            if diff <= 0.0 { (ni + 1, n.start_or_right as usize) } else { (n.start_or_right as usize, ni + 1) };
         self.knn_rec(near, q, k, best);
         // `<=` keeps the far side when it could hold an equal-distance point with a lower index.
         if best.len() < k || diff * diff <= best[k - 1].0 {
@@ -155,12 +148,7 @@ fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 /// Recursive median build; left subtree holds coordinates ≤ split, right ≥ split.
 fn build(points: &[P3], ids: &mut [u32], offset: usize, nodes: &mut Vec<KdNode>) -> usize {
     let me = nodes.len();
-    nodes.push(KdNode {
-        start_or_right: offset as u32,
-        count: ids.len() as u32,
-        axis: 0,
-        split: 0.0,
-    });
+    nodes.push(KdNode { start_or_right: offset as u32, count: ids.len() as u32, axis: 0, split: 0.0 });
     if ids.len() <= LEAF {
         return me;
     }
@@ -181,30 +169,19 @@ fn build(points: &[P3], ids: &mut [u32], offset: usize, nodes: &mut Vec<KdNode>)
     }
     let mid = ids.len() / 2;
     ids.select_nth_unstable_by(mid, |&a, &b| {
-        points[a as usize][axis]
-            .total_cmp(&points[b as usize][axis])
-            .then(a.cmp(&b))
+        points[a as usize][axis].total_cmp(&points[b as usize][axis]).then(a.cmp(&b))
     });
     let split = points[ids[mid] as usize][axis];
     let (l, r) = ids.split_at_mut(mid);
     build(points, l, offset, nodes);
     let ri = build(points, r, offset + mid, nodes);
-    nodes[me] = KdNode {
-        start_or_right: ri as u32,
-        count: 0,
-        axis: axis as u8,
-        split,
-    };
+    nodes[me] = KdNode { start_or_right: ri as u32, count: 0, axis: axis as u8, split };
     me
 }
 
 /// Brute-force k nearest (sorted by distance, then index): the reference for tests.
 pub fn k_nearest_brute_force(points: &[P3], p: &P3, k: usize) -> Vec<(u32, f64)> {
-    let mut all: Vec<(f64, u32)> = points
-        .iter()
-        .enumerate()
-        .map(|(i, q)| ((q - p).norm_squared(), i as u32))
-        .collect();
+    let mut all: Vec<(f64, u32)> = points.iter().enumerate().map(|(i, q)| ((q - p).norm_squared(), i as u32)).collect();
     all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     all.truncate(k);
     all.into_iter().map(|(d2, i)| (i, d2.sqrt())).collect()

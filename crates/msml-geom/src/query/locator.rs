@@ -65,11 +65,7 @@ pub(crate) fn checked_corners(s: &TriSurface) -> Result<Vec<[P3; 3]>, QueryError
             for k in 0..3 {
                 let v = tri[k] as usize;
                 if v >= n {
-                    return Err(QueryError::IndexOutOfRange {
-                        triangle: t as u32,
-                        index: tri[k],
-                        points: n,
-                    });
+                    return Err(QueryError::IndexOutOfRange { triangle: t as u32, index: tri[k], points: n });
                 }
                 c[k] = s.points[v];
             }
@@ -103,16 +99,8 @@ impl SurfaceLocator {
         let corners = checked_corners(surface)?;
         let bvh = Bvh::build(&corner_boxes(&corners));
         let corners: Vec<[P3; 3]> = bvh.order.iter().map(|&t| corners[t as usize]).collect();
-        let scale = corners
-            .iter()
-            .flatten()
-            .map(|p| p.coords.amax())
-            .fold(0.0, f64::max);
-        Ok(SurfaceLocator {
-            bvh,
-            corners,
-            slack: 1e-12 * scale.max(1e-300),
-        })
+        let scale = corners.iter().flatten().map(|p| p.coords.amax()).fold(0.0, f64::max);
+        Ok(SurfaceLocator { bvh, corners, slack: 1e-12 * scale.max(1e-300) })
     }
 
     /// Number of triangles.
@@ -136,10 +124,7 @@ impl SurfaceLocator {
 
     /// Closest points for many query points, in parallel; output order equals input order.
     pub fn closest_points(&self, ps: &[P3]) -> Vec<ClosestHit> {
-        ps.par_iter()
-            .with_min_len(256)
-            .map(|p| self.closest_point(p))
-            .collect()
+        ps.par_iter().with_min_len(256).map(|p| self.closest_point(p)).collect()
     }
 
     fn search(&self, p: &P3, bound2: f64) -> Option<ClosestHit> {
@@ -179,12 +164,7 @@ impl SurfaceLocator {
                     if better {
                         best_d2 = d2;
                         prune2 = bound(d2);
-                        best = Some(ClosestHit {
-                            point: pt,
-                            triangle: tri,
-                            bary,
-                            dist2: d2,
-                        });
+                        best = Some(ClosestHit { point: pt, triangle: tri, bary, dist2: d2 });
                     }
                 }
             } else {
@@ -193,11 +173,7 @@ impl SurfaceLocator {
                 let dl = nodes[l as usize].dist2(&q);
                 let dr = nodes[r as usize].dist2(&q);
                 // Push the farther child first so the nearer one is explored first.
-                let (first, second) = if dl <= dr {
-                    ((l, dl), (r, dr))
-                } else {
-                    ((r, dr), (l, dl))
-                };
+                let (first, second) = if dl <= dr { ((l, dl), (r, dr)) } else { ((r, dr), (l, dl)) };
                 if second.1 <= prune2 {
                     stack[sp] = second;
                     sp += 1;
@@ -239,12 +215,7 @@ impl SurfaceLocator {
                             };
                         if better {
                             tmax = t;
-                            best = Some(RayHit {
-                                t,
-                                triangle: tri,
-                                bary,
-                                point: origin + dir * t,
-                            });
+                            best = Some(RayHit { t, triangle: tri, bary, point: origin + dir * t });
                         }
                     }
                 }
@@ -288,12 +259,7 @@ pub fn closest_point_brute_force(surface: &TriSurface, p: &P3) -> Option<Closest
         let (pt, bary) = closest_point_on_triangle(p, &a, &b, &c);
         let d2 = (pt - p).norm_squared();
         if best.as_ref().is_none_or(|h| d2 < h.dist2) {
-            best = Some(ClosestHit {
-                point: pt,
-                triangle: t as u32,
-                bary,
-                dist2: d2,
-            });
+            best = Some(ClosestHit { point: pt, triangle: t as u32, bary, dist2: d2 });
         }
     }
     best

@@ -16,12 +16,9 @@ pub mod winding;
 pub use kdtree::{k_nearest_brute_force, PointIndex};
 pub use locator::{closest_point_brute_force, ClosestHit, RayHit, SurfaceLocator};
 pub use normals::{
-    component_mean_normals, orient_consistently, orient_towards, point_normals, triangle_normals,
-    OrientationReport,
+    component_mean_normals, orient_consistently, orient_towards, point_normals, triangle_normals, OrientationReport,
 };
-pub use primitives::{
-    closest_point_on_segment, closest_point_on_triangle, ray_triangle, solid_angle,
-};
+pub use primitives::{closest_point_on_segment, closest_point_on_triangle, ray_triangle, solid_angle};
 pub use winding::{SignedDistance, WindingNumber, DEFAULT_BETA};
 
 /// Why a query structure could not be built. Codes are stable (`Q1xx`).
@@ -37,9 +34,7 @@ pub enum QueryError {
         point: u32,
     },
     /// A triangle refers to a point that does not exist.
-    #[error(
-        "Q103: triangle {triangle} refers to point {index}, but there are only {points} points"
-    )]
+    #[error("Q103: triangle {triangle} refers to point {index}, but there are only {points} points")]
     IndexOutOfRange {
         /// Offending triangle.
         triangle: u32,

@@ -199,30 +199,16 @@ pub fn orient_towards(s: &mut TriSurface, axis: &V3) -> OrientationReport {
             flipped[t] = !flipped[t];
         }
     }
-    rep.flipped = (0..s.triangles.len() as u32)
-        .filter(|&t| flipped[t as usize])
-        .collect();
+    rep.flipped = (0..s.triangles.len() as u32).filter(|&t| flipped[t as usize]).collect();
     rep
 }
 
 /// Area-weighted mean unit normal of each component given per-triangle labels (`None` for zero area).
-pub fn component_mean_normals(
-    s: &TriSurface,
-    component: &[u32],
-    num_components: usize,
-) -> Vec<Option<V3>> {
+pub fn component_mean_normals(s: &TriSurface, component: &[u32], num_components: usize) -> Vec<Option<V3>> {
     let mut mean = vec![V3::zeros(); num_components];
     for (t, tri) in s.triangles.iter().enumerate() {
         let [a, b, c] = tri.map(|v| s.points[v as usize]);
         mean[component[t] as usize] += (b - a).cross(&(c - a));
     }
-    mean.into_iter()
-        .map(|m| {
-            if m.norm() > 0.0 {
-                Some(m.normalize())
-            } else {
-                None
-            }
-        })
-        .collect()
+    mean.into_iter().map(|m| if m.norm() > 0.0 { Some(m.normalize()) } else { None }).collect()
 }

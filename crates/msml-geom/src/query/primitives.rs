@@ -78,11 +78,7 @@ fn closest_on_degenerate(p: &P3, a: &P3, b: &P3, c: &P3) -> (P3, [f64; 3]) {
     let (q0, t0) = closest_point_on_segment(p, a, b);
     let (q1, t1) = closest_point_on_segment(p, b, c);
     let (q2, t2) = closest_point_on_segment(p, c, a);
-    let cands = [
-        (q0, [1.0 - t0, t0, 0.0]),
-        (q1, [0.0, 1.0 - t1, t1]),
-        (q2, [t2, 0.0, 1.0 - t2]),
-    ];
+    let cands = [(q0, [1.0 - t0, t0, 0.0]), (q1, [0.0, 1.0 - t1, t1]), (q2, [t2, 0.0, 1.0 - t2])];
     let mut best = cands[0];
     let mut bd = (best.0 - p).norm_squared();
     for c in &cands[1..] {

@@ -78,12 +78,7 @@ impl WindingNumber {
                 merge_dipoles(&dipoles[l], &dipoles[r])
             };
         }
-        Ok(WindingNumber {
-            bvh,
-            corners,
-            dipoles,
-            beta,
-        })
+        Ok(WindingNumber { bvh, corners, dipoles, beta })
     }
 
     /// Generalized winding number at `p` (1 inside, 0 outside a closed outward surface).
@@ -114,11 +109,7 @@ impl WindingNumber {
 
     /// Exact winding number (sum over every triangle): the reference for the hierarchical one.
     pub fn winding_number_exact(&self, p: &P3) -> f64 {
-        self.corners
-            .iter()
-            .map(|[a, b, c]| solid_angle(p, a, b, c))
-            .sum::<f64>()
-            / (4.0 * PI)
+        self.corners.iter().map(|[a, b, c]| solid_angle(p, a, b, c)).sum::<f64>() / (4.0 * PI)
     }
 
     /// True when the winding number exceeds ½.
@@ -128,10 +119,7 @@ impl WindingNumber {
 
     /// Inside flags for many points, in parallel, order-preserving.
     pub fn inside_many(&self, ps: &[P3]) -> Vec<bool> {
-        ps.par_iter()
-            .with_min_len(64)
-            .map(|p| self.inside(p))
-            .collect()
+        ps.par_iter().with_min_len(64).map(|p| self.inside(p)).collect()
     }
 }
 
@@ -148,10 +136,7 @@ pub struct SignedDistance {
 impl SignedDistance {
     /// Build both structures.
     pub fn new(surface: &TriSurface) -> Result<Self, QueryError> {
-        Ok(SignedDistance {
-            locator: SurfaceLocator::new(surface)?,
-            winding: WindingNumber::new(surface)?,
-        })
+        Ok(SignedDistance { locator: SurfaceLocator::new(surface)?, winding: WindingNumber::new(surface)? })
     }
 
     /// Signed distance \[mm\] (negative inside) and the closest hit.
@@ -192,16 +177,8 @@ fn leaf_dipole(tris: &[[P3; 3]]) -> Dipole {
         csum += cen * w;
         plain += cen;
     }
-    let centre = P3::from(if wsum > 0.0 {
-        csum / wsum
-    } else {
-        plain / tris.len() as f64
-    });
-    let radius = tris
-        .iter()
-        .flatten()
-        .map(|p| (p - centre).norm())
-        .fold(0.0, f64::max);
+    let centre = P3::from(if wsum > 0.0 { csum / wsum } else { plain / tris.len() as f64 });
+    let radius = tris.iter().flatten().map(|p| (p - centre).norm()).fold(0.0, f64::max);
     let mut moment = M3::zeros();
     let mut second = [M3::zeros(); 3];
     for [a, b, c] in tris {
@@ -215,13 +192,7 @@ fn leaf_dipole(tris: &[[P3; 3]]) -> Dipole {
             *si += q * (av[i] / 12.0);
         }
     }
-    Dipole {
-        centre,
-        area,
-        moment,
-        second,
-        radius,
-    }
+    Dipole { centre, area, moment, second, radius }
 }
 
 /// Moments of a parent node from its children, shifted to the parent's centre (d' = d + s, s = c_child − c):
@@ -233,10 +204,7 @@ fn merge_dipoles(l: &Dipole, r: &Dipole) -> Dipole {
     } else {
         P3::from((l.centre.coords + r.centre.coords) * 0.5)
     };
-    let radius = [l, r]
-        .iter()
-        .map(|c| (c.centre - centre).norm() + c.radius)
-        .fold(0.0, f64::max);
+    let radius = [l, r].iter().map(|c| (c.centre - centre).norm() + c.radius).fold(0.0, f64::max);
     let mut moment = M3::zeros();
     let mut second = [M3::zeros(); 3];
     for ch in [l, r] {
@@ -244,19 +212,10 @@ fn merge_dipoles(l: &Dipole, r: &Dipole) -> Dipole {
         moment += ch.moment + ch.area * sv.transpose();
         for (i, si) in second.iter_mut().enumerate() {
             let mi = ch.moment.row(i).transpose();
-            *si += ch.second[i]
-                + mi * sv.transpose()
-                + sv * mi.transpose()
-                + sv * sv.transpose() * ch.area[i];
+            *si += ch.second[i] + mi * sv.transpose() + sv * mi.transpose() + sv * sv.transpose() * ch.area[i];
         }
     }
-    Dipole {
-        centre,
-        area: l.area + r.area,
-        moment,
-        second,
-        radius,
-    }
+    Dipole { centre, area: l.area + r.area, moment, second, radius }
 }
 
 /// Solid angle of a far node: Ω ≈ f(c)·N + J(c) : M + ½ H(c) ⋮ T, with f(x) = (x−q)/|x−q|³ evaluated at

@@ -56,11 +56,7 @@ pub fn random_array(r: &mut Rng, name: &str, tuples: usize) -> DataArray {
 
 pub fn random_attrs(r: &mut Rng, prefix: &str, tuples: usize) -> Attributes {
     let k = r.below(4);
-    Attributes {
-        arrays: (0..k)
-            .map(|i| random_array(r, &format!("{prefix} {i}"), tuples))
-            .collect(),
-    }
+    Attributes { arrays: (0..k).map(|i| random_array(r, &format!("{prefix} {i}"), tuples)).collect() }
 }
 
 pub fn random_points(r: &mut Rng, n: usize, ct: CoordType) -> Vec<P3> {
@@ -87,11 +83,7 @@ pub fn random_coord_type(r: &mut Rng) -> CoordType {
 pub fn random_surface(r: &mut Rng) -> TriSurface {
     let ct = random_coord_type(r);
     let n = 1 + r.below(40);
-    let mut s = TriSurface {
-        points: random_points(r, n, ct),
-        coord_type: ct,
-        ..Default::default()
-    };
+    let mut s = TriSurface { points: random_points(r, n, ct), coord_type: ct, ..Default::default() };
     for _ in 0..r.below(3) {
         let k = 1 + r.below(3);
         s.verts.push((0..k).map(|_| r.below(n) as u32).collect());
@@ -101,8 +93,7 @@ pub fn random_surface(r: &mut Rng) -> TriSurface {
         s.lines.push((0..k).map(|_| r.below(n) as u32).collect());
     }
     for _ in 0..r.below(60) {
-        s.triangles
-            .push([r.below(n) as u32, r.below(n) as u32, r.below(n) as u32]);
+        s.triangles.push([r.below(n) as u32, r.below(n) as u32, r.below(n) as u32]);
     }
     s.point_data = random_attrs(r, "pd", n);
     s.cell_data = random_attrs(r, "cd", s.num_cells());
@@ -113,12 +104,8 @@ pub fn random_surface(r: &mut Rng) -> TriSurface {
 pub fn random_grid(r: &mut Rng) -> UnstructuredGrid {
     let ct = random_coord_type(r);
     let n = 1 + r.below(40);
-    let mut g = UnstructuredGrid {
-        points: random_points(r, n, ct),
-        coord_type: ct,
-        offsets: vec![0],
-        ..Default::default()
-    };
+    let mut g =
+        UnstructuredGrid { points: random_points(r, n, ct), coord_type: ct, offsets: vec![0], ..Default::default() };
     let kinds = [
         CellKind::Vertex,
         CellKind::Line,
@@ -154,21 +141,14 @@ pub fn random_image(r: &mut Rng) -> ImageData {
         point_data: Attributes::default(),
     };
     let nv = im.num_voxels();
-    im.point_data
-        .arrays
-        .push(random_array(r, "ImageScalars", nv));
-    im.point_data
-        .arrays
-        .extend(random_attrs(r, "extra", nv).arrays);
+    im.point_data.arrays.push(random_array(r, "ImageScalars", nv));
+    im.point_data.arrays.extend(random_attrs(r, "extra", nv).arrays);
     im
 }
 
 /// A random tet mesh (all tets with distinct nodes).
 pub fn random_tets(r: &mut Rng, n: usize, t: usize) -> TetMesh {
-    let mut m = TetMesh {
-        points: random_points(r, n, CoordType::Float64),
-        ..Default::default()
-    };
+    let mut m = TetMesh { points: random_points(r, n, CoordType::Float64), ..Default::default() };
     for _ in 0..t {
         let mut c = [0u32; 4];
         for i in 0..4 {

@@ -63,11 +63,7 @@ pub fn icosphere(level: usize) -> TriSurface {
         }
         tris = next;
     }
-    TriSurface {
-        points: pts,
-        triangles: tris,
-        ..Default::default()
-    }
+    TriSurface { points: pts, triangles: tris, ..Default::default() }
 }
 
 /// Torus with major radius `r0`, minor radius `r1`, `nu × nv` quads split into triangles (outward).
@@ -90,11 +86,7 @@ pub fn torus(r0: f64, r1: f64, nu: usize, nv: usize) -> TriSurface {
             tris.push([a, c, d]);
         }
     }
-    TriSurface {
-        points: pts,
-        triangles: tris,
-        ..Default::default()
-    }
+    TriSurface { points: pts, triangles: tris, ..Default::default() }
 }
 
 /// Tiny deterministic generator for test data (SplitMix64).
@@ -128,11 +120,7 @@ pub fn random_cube(n: usize, rng: &mut Rng) -> TriSurface {
     // Each face: fixed axis k with sign s; in-plane axes (u, v) chosen so u × v = s·e_k (outward CCW).
     for k in 0..3 {
         for s in [-1.0f64, 1.0] {
-            let (u, v) = if s > 0.0 {
-                ((k + 1) % 3, (k + 2) % 3)
-            } else {
-                ((k + 2) % 3, (k + 1) % 3)
-            };
+            let (u, v) = if s > 0.0 { ((k + 1) % 3, (k + 2) % 3) } else { ((k + 2) % 3, (k + 1) % 3) };
             let mut ids = vec![vec![0u32; n + 1]; n + 1];
             for (i, row) in ids.iter_mut().enumerate() {
                 for (j, slot) in row.iter_mut().enumerate() {
@@ -175,28 +163,15 @@ pub fn random_cube(n: usize, rng: &mut Rng) -> TriSurface {
             }
         }
     }
-    TriSurface {
-        points: pts,
-        triangles: tris,
-        ..Default::default()
-    }
+    TriSurface { points: pts, triangles: tris, ..Default::default() }
 }
 
 /// The unit cube split into 6 positively oriented tets (Kuhn triangulation around the main diagonal).
 pub fn kuhn_cube() -> TetMesh {
-    let pts: Vec<P3> = (0..8)
-        .map(|i| P3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
-        .collect();
+    let pts: Vec<P3> = (0..8).map(|i| P3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64)).collect();
     let mut tets = Vec::new();
     // Paths 0 → 7 along axis permutations.
-    for perm in [
-        [0, 1, 2],
-        [0, 2, 1],
-        [1, 0, 2],
-        [1, 2, 0],
-        [2, 0, 1],
-        [2, 1, 0],
-    ] {
+    for perm in [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]] {
         let mut v = 0u32;
         let mut t = [0u32; 4];
         for (s, &ax) in perm.iter().enumerate() {
@@ -209,9 +184,5 @@ pub fn kuhn_cube() -> TetMesh {
         }
         tets.push(t);
     }
-    TetMesh {
-        points: pts,
-        tets,
-        ..Default::default()
-    }
+    TetMesh { points: pts, tets, ..Default::default() }
 }

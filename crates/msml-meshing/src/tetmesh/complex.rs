@@ -26,12 +26,7 @@ pub struct Complex<'a> {
 
 impl<'a> Complex<'a> {
     /// Wrap a triangulation.
-    pub fn new(
-        pts: &'a [[f64; 3]],
-        tets: Vec<[u32; 4]>,
-        nbr: Vec<[u32; 4]>,
-        kept: Vec<bool>,
-    ) -> Self {
+    pub fn new(pts: &'a [[f64; 3]], tets: Vec<[u32; 4]>, nbr: Vec<[u32; 4]>, kept: Vec<bool>) -> Self {
         let n = pts.len();
         let mut start = vec![0u32; n + 1];
         for t in &tets {
@@ -50,14 +45,7 @@ impl<'a> Complex<'a> {
                 fill[v as usize] += 1;
             }
         }
-        Complex {
-            pts,
-            tets,
-            nbr,
-            kept,
-            v_start: start,
-            v_tets: vt,
-        }
+        Complex { pts, tets, nbr, kept, v_start: start, v_tets: vt }
     }
 
     /// Tets incident to vertex `v`.
@@ -157,10 +145,7 @@ impl<'a> Complex<'a> {
 
     /// Vertices used by kept tets whose neighbourhood is not manifold (sorted).
     pub fn bad_vertices(&self) -> Vec<u32> {
-        (0..self.pts.len() as u32)
-            .into_par_iter()
-            .filter(|&v| !self.vertex_ok(v))
-            .collect()
+        (0..self.pts.len() as u32).into_par_iter().filter(|&v| !self.vertex_ok(v)).collect()
     }
 
     fn bad_count(&self, vs: &[u32]) -> usize {
@@ -170,11 +155,7 @@ impl<'a> Complex<'a> {
     /// Greedy local repair of non-manifold vertices: at each bad vertex try removing a kept boundary tet or
     /// adding an adjacent outside tet (the most ambiguous first, by `score`, lower = try first) and keep the
     /// change when it reduces the number of bad vertices among the tet's corners. Returns the bad vertices left.
-    pub fn repair_manifold(
-        &mut self,
-        score: &(dyn Fn(u32) -> f64 + Sync),
-        passes: usize,
-    ) -> Vec<u32> {
+    pub fn repair_manifold(&mut self, score: &(dyn Fn(u32) -> f64 + Sync), passes: usize) -> Vec<u32> {
         let mut bad = self.bad_vertices();
         for _ in 0..passes {
             if bad.is_empty() {
@@ -221,14 +202,10 @@ impl<'a> Complex<'a> {
     /// Remove kept boundary tets whose smallest dihedral angle is below `min_deg`, as long as the boundary stays
     /// manifold around their corners; newly exposed slivers are peeled too. Returns the number removed.
     pub fn peel_slivers(&mut self, min_deg: f64) -> usize {
-        let q: Vec<f64> = (0..self.tets.len() as u32)
-            .into_par_iter()
-            .map(|t| min_dihedral_deg(&self.coords(t)))
-            .collect();
+        let q: Vec<f64> =
+            (0..self.tets.len() as u32).into_par_iter().map(|t| min_dihedral_deg(&self.coords(t))).collect();
         let mut queue: std::collections::VecDeque<u32> = (0..self.tets.len() as u32)
-            .filter(|&t| {
-                self.kept[t as usize] && q[t as usize] < min_deg && self.boundary_faces(t) > 0
-            })
+            .filter(|&t| self.kept[t as usize] && q[t as usize] < min_deg && self.boundary_faces(t) > 0)
             .collect();
         let mut removed = 0;
         while let Some(t) = queue.pop_front() {
@@ -267,12 +244,7 @@ impl<'a> Complex<'a> {
 /// edge joining their apexes; a 3-2 flip replaces the three tets around an interior edge of a sliver by two.
 /// A flip is applied only when every new tet is strictly positive (exact predicates) and the smallest dihedral
 /// angle strictly improves. Returns the number of flips.
-pub fn flip_slivers(
-    pts: &[[f64; 3]],
-    tets: &mut Vec<[u32; 4]>,
-    min_deg: f64,
-    passes: usize,
-) -> usize {
+pub fn flip_slivers(pts: &[[f64; 3]], tets: &mut Vec<[u32; 4]>, min_deg: f64, passes: usize) -> usize {
     use super::predicates::orient3d;
     use std::collections::HashMap;
     let p = |v: u32| &pts[v as usize];
@@ -296,16 +268,10 @@ pub fn flip_slivers(
     };
     let mut total = 0;
     for _ in 0..passes {
-        let mut face_map: HashMap<
-            [u32; 3],
-            Vec<u32>,
-            std::hash::BuildHasherDefault<super::sampling::CellHasher>,
-        > = HashMap::default();
-        let mut edge_map: HashMap<
-            [u32; 2],
-            Vec<u32>,
-            std::hash::BuildHasherDefault<super::sampling::CellHasher>,
-        > = HashMap::default();
+        let mut face_map: HashMap<[u32; 3], Vec<u32>, std::hash::BuildHasherDefault<super::sampling::CellHasher>> =
+            HashMap::default();
+        let mut edge_map: HashMap<[u32; 2], Vec<u32>, std::hash::BuildHasherDefault<super::sampling::CellHasher>> =
+            HashMap::default();
         for (i, t) in tets.iter().enumerate() {
             for k in 0..4 {
                 let mut f = [t[(k + 1) % 4], t[(k + 2) % 4], t[(k + 3) % 4]];
@@ -319,9 +285,7 @@ pub fn flip_slivers(
                 }
             }
         }
-        let slivers: Vec<u32> = (0..tets.len() as u32)
-            .filter(|&t| q(&tets[t as usize]) < min_deg)
-            .collect();
+        let slivers: Vec<u32> = (0..tets.len() as u32).filter(|&t| q(&tets[t as usize]) < min_deg).collect();
         if slivers.is_empty() {
             break;
         }
@@ -355,10 +319,7 @@ pub fn flip_slivers(
                     continue;
                 }
                 let new: Option<Vec<[u32; 4]>> =
-                    [[f[0], f[1], d, e], [f[1], f[2], d, e], [f[2], f[0], d, e]]
-                        .into_iter()
-                        .map(positive)
-                        .collect();
+                    [[f[0], f[1], d, e], [f[1], f[2], d, e], [f[2], f[0], d, e]].into_iter().map(positive).collect();
                 let Some(new) = new else { continue };
                 let nq = new.iter().map(|t| q(t)).fold(f64::INFINITY, f64::min);
                 let oq = old_q.min(q(&tu));
@@ -376,29 +337,21 @@ pub fn flip_slivers(
                     if star.len() != 3 || star.iter().any(|&t| touched[t as usize]) {
                         continue;
                     }
-                    let mut ring: Vec<u32> = star
-                        .iter()
-                        .flat_map(|&t| tets[t as usize])
-                        .filter(|v| !e.contains(v))
-                        .collect();
+                    let mut ring: Vec<u32> =
+                        star.iter().flat_map(|&t| tets[t as usize]).filter(|v| !e.contains(v)).collect();
                     ring.sort_unstable();
                     ring.dedup();
                     if ring.len() != 3 || !crosses(e[0], e[1], ring[0], ring[1], ring[2]) {
                         continue;
                     }
-                    let new: Option<Vec<[u32; 4]>> = [
-                        [ring[0], ring[1], ring[2], e[0]],
-                        [ring[0], ring[1], ring[2], e[1]],
-                    ]
-                    .into_iter()
-                    .map(positive)
-                    .collect();
+                    let new: Option<Vec<[u32; 4]>> =
+                        [[ring[0], ring[1], ring[2], e[0]], [ring[0], ring[1], ring[2], e[1]]]
+                            .into_iter()
+                            .map(positive)
+                            .collect();
                     let Some(new) = new else { continue };
                     let nq = new.iter().map(|t| q(t)).fold(f64::INFINITY, f64::min);
-                    let oq = star
-                        .iter()
-                        .map(|&t| q(&tets[t as usize]))
-                        .fold(f64::INFINITY, f64::min);
+                    let oq = star.iter().map(|&t| q(&tets[t as usize])).fold(f64::INFINITY, f64::min);
                     if nq > oq && best.as_ref().is_none_or(|b| nq > b.0) {
                         best = Some((nq, star.clone(), new));
                     }
@@ -442,12 +395,7 @@ pub fn flip_slivers(
         for &r in &removed {
             keep[r as usize] = false;
         }
-        let mut next: Vec<[u32; 4]> = tets
-            .iter()
-            .zip(&keep)
-            .filter(|(_, k)| **k)
-            .map(|(t, _)| *t)
-            .collect();
+        let mut next: Vec<[u32; 4]> = tets.iter().zip(&keep).filter(|(_, k)| **k).map(|(t, _)| *t).collect();
         next.extend(added);
         *tets = next;
     }

@@ -77,10 +77,7 @@ pub fn morton_codes(pts: &[[f64; 3]]) -> Vec<u64> {
             hi[k] = hi[k].max(p[k]);
         }
     }
-    let ext = (0..3)
-        .map(|k| hi[k] - lo[k])
-        .fold(0.0f64, f64::max)
-        .max(1e-300);
+    let ext = (0..3).map(|k| hi[k] - lo[k]).fold(0.0f64, f64::max).max(1e-300);
     let s = ((1u64 << 21) - 1) as f64 / ext;
     pts.iter()
         .map(|p| {
@@ -117,21 +114,10 @@ impl Delaunay {
             }
         }
         if n == 0 {
-            return Tetrahedralization {
-                tets: vec![],
-                nbr: vec![],
-                duplicates: vec![],
-            };
+            return Tetrahedralization { tets: vec![], nbr: vec![], duplicates: vec![] };
         }
-        let c = [
-            (lo[0] + hi[0]) / 2.0,
-            (lo[1] + hi[1]) / 2.0,
-            (lo[2] + hi[2]) / 2.0,
-        ];
-        let ext = (0..3)
-            .map(|k| hi[k] - lo[k])
-            .fold(0.0f64, f64::max)
-            .max(1.0);
+        let c = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0];
+        let ext = (0..3).map(|k| hi[k] - lo[k]).fold(0.0f64, f64::max).max(1.0);
         let big = ext * SUPER_SCALE;
         let mut pts = points.to_vec();
         pts.push([c[0] + big, c[1] + big, c[2] + big]);
@@ -140,13 +126,7 @@ impl Delaunay {
         pts.push([c[0] - big, c[1] - big, c[2] + big]);
         let s = n as u32;
         let mut t0 = [s, s + 1, s + 2, s + 3];
-        if orient3d(
-            &pts[t0[0] as usize],
-            &pts[t0[1] as usize],
-            &pts[t0[2] as usize],
-            &pts[t0[3] as usize],
-        ) < 0.0
-        {
+        if orient3d(&pts[t0[0] as usize], &pts[t0[1] as usize], &pts[t0[2] as usize], &pts[t0[3] as usize]) < 0.0 {
             t0.swap(0, 1);
         }
         let mut d = Delaunay {
@@ -192,11 +172,7 @@ impl Delaunay {
         }
         let mut duplicates = self.duplicates;
         duplicates.sort_unstable();
-        Tetrahedralization {
-            tets,
-            nbr,
-            duplicates,
-        }
+        Tetrahedralization { tets, nbr, duplicates }
     }
 
     #[inline]
@@ -215,17 +191,10 @@ impl Delaunay {
 
     /// Visibility walk towards `q` from tet `start`; returns a tet whose closure contains `q`.
     fn locate(&mut self, q: &[f64; 3], start: u32) -> u32 {
-        let mut t = if self.alive[start as usize] {
-            start
-        } else {
-            self.first_alive()
-        };
+        let mut t = if self.alive[start as usize] { start } else { self.first_alive() };
         let mut prev = NONE;
         'walk: loop {
-            self.walk_seed = self
-                .walk_seed
-                .wrapping_mul(1_103_515_245)
-                .wrapping_add(12_345);
+            self.walk_seed = self.walk_seed.wrapping_mul(1_103_515_245).wrapping_add(12_345);
             let off = (self.walk_seed >> 16) as usize;
             for j in 0..4 {
                 let k = (off + j) & 3;
@@ -246,10 +215,7 @@ impl Delaunay {
     }
 
     fn first_alive(&self) -> u32 {
-        self.alive
-            .iter()
-            .position(|&a| a)
-            .expect("triangulation has a tet") as u32
+        self.alive.iter().position(|&a| a).expect("triangulation has a tet") as u32
     }
 
     fn new_tet(&mut self, v: [u32; 4], nb: [u32; 4]) -> u32 {
@@ -277,10 +243,7 @@ impl Delaunay {
     fn insert(&mut self, i: u32, hint: u32) -> u32 {
         let q = self.pts[i as usize];
         let t0 = self.locate(&q, hint);
-        if self.tets[t0 as usize]
-            .iter()
-            .any(|&v| self.pts[v as usize] == q)
-        {
+        if self.tets[t0 as usize].iter().any(|&v| self.pts[v as usize] == q) {
             self.duplicates.push(i);
             return t0;
         }
@@ -326,10 +289,7 @@ impl Delaunay {
                 let back = if outer == NONE {
                     0
                 } else {
-                    self.nbr[outer as usize]
-                        .iter()
-                        .position(|&x| x == t)
-                        .expect("adjacency is symmetric")
+                    self.nbr[outer as usize].iter().position(|&x| x == t).expect("adjacency is symmetric")
                 };
                 (self.tets[t as usize], outer, back)
             })
@@ -363,11 +323,7 @@ impl Delaunay {
                         c += 1;
                     }
                 }
-                let (a, b) = if e[0] < e[1] {
-                    (e[0], e[1])
-                } else {
-                    (e[1], e[0])
-                };
+                let (a, b) = if e[0] < e[1] { (e[0], e[1]) } else { (e[1], e[0]) };
                 edges.push((a, b, nt, j as u8));
             }
             created.push(nt);
@@ -417,10 +373,7 @@ mod tests {
                 if m != NONE {
                     assert!(t.nbr[m as usize].contains(&(i as u32)));
                     // Empty sphere: the opposite vertex of the neighbour is not strictly inside.
-                    let o = t.tets[m as usize]
-                        .iter()
-                        .find(|v| !tet.contains(v))
-                        .unwrap();
+                    let o = t.tets[m as usize].iter().find(|v| !tet.contains(v)).unwrap();
                     assert!(insphere(p(0), p(1), p(2), p(3), &pts[*o as usize]) <= 0.0);
                 }
             }
@@ -450,11 +403,7 @@ mod tests {
         pts.push([3.0, 3.0, 3.0]);
         let t = Delaunay::build(&pts);
         check(&pts, &t);
-        assert!(
-            t.duplicates == vec![512] || t.duplicates == vec![219],
-            "{:?}",
-            t.duplicates
-        );
+        assert!(t.duplicates == vec![512] || t.duplicates == vec![219], "{:?}", t.duplicates);
         // Hull volume of the 7×7×7 cube.
         let vol: f64 = t
             .tets

@@ -118,29 +118,15 @@ impl MeshingParams {
 
     /// Check the ranges (CGAL only asserted them in debug builds).
     pub fn validate(&self) -> Result<(), MeshingError> {
-        let bad = |name, value, reason| {
-            Err(MeshingError::InvalidParameter {
-                name,
-                value,
-                reason,
-            })
-        };
+        let bad = |name, value, reason| Err(MeshingError::InvalidParameter { name, value, reason });
         if !(self.facet_angle > 0.0 && self.facet_angle <= 30.0) {
-            return bad(
-                "facetAngle",
-                self.facet_angle,
-                "must be in (0, 30] degrees (CGAL's termination bound)",
-            );
+            return bad("facetAngle", self.facet_angle, "must be in (0, 30] degrees (CGAL's termination bound)");
         }
         if !(self.facet_size > 0.0 && self.facet_size.is_finite()) {
             return bad("facetSize", self.facet_size, "must be a finite length > 0");
         }
         if !(self.facet_distance > 0.0 && self.facet_distance.is_finite()) {
-            return bad(
-                "facetDistance",
-                self.facet_distance,
-                "must be a finite length > 0",
-            );
+            return bad("facetDistance", self.facet_distance, "must be a finite length > 0");
         }
         if !(self.cell_radius_edge_ratio >= 2.0 && self.cell_radius_edge_ratio.is_finite()) {
             return bad(
@@ -153,11 +139,7 @@ impl MeshingParams {
             return bad("cellSize", self.cell_size, "must be a finite length > 0");
         }
         if !(self.sliver_angle >= 0.0 && self.sliver_angle < 30.0) {
-            return bad(
-                "sliverAngle",
-                self.sliver_angle,
-                "must be in [0, 30) degrees",
-            );
+            return bad("sliverAngle", self.sliver_angle, "must be in [0, 30) degrees");
         }
         Ok(())
     }
@@ -293,10 +275,7 @@ struct Attempt {
 }
 
 /// Mesh the volume enclosed by a closed, outward-oriented triangle surface.
-pub fn mesh_volume(
-    surface: &TriSurface,
-    params: &MeshingParams,
-) -> Result<(TetMesh, MeshQualityReport), MeshingError> {
+pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetMesh, MeshQualityReport), MeshingError> {
     params.validate()?;
     let t0 = std::time::Instant::now();
     let pts_in: Vec<[f64; 3]> = surface.points.iter().map(|p| [p.x, p.y, p.z]).collect();
@@ -325,12 +304,7 @@ pub fn mesh_volume(
     trace(&t0, format_args!("{} interior points", lattice.len()));
     let cand_grid = PointGrid::new(&cand.pts, spacing);
 
-    let dist_to_input = |p: &[f64; 3]| {
-        locator
-            .closest_point(&P3::new(p[0], p[1], p[2]))
-            .dist2
-            .sqrt()
-    };
+    let dist_to_input = |p: &[f64; 3]| locator.closest_point(&P3::new(p[0], p[1], p[2])).dist2.sqrt();
     // Local stochastic search: every round moves one vertex of each sliver (and every non-manifold vertex) of
     // the last attempt — a hash-chosen vertex and target per round — re-triangulates, and keeps a move only where
     // the new triangulation has no sliver or non-manifold vertex near it; other moves are reverted. The best
@@ -348,13 +322,7 @@ pub fn mesh_volume(
         }
     };
     let mut persistent = vec![0u32; samples0.len() + lattice.len()];
-    let sample_grid = PointGrid::new(
-        &samples0
-            .iter()
-            .map(|&i| cand.pts[i as usize])
-            .collect::<Vec<_>>(),
-        spacing,
-    );
+    let sample_grid = PointGrid::new(&samples0.iter().map(|&i| cand.pts[i as usize]).collect::<Vec<_>>(), spacing);
     for round in 0..=params.sliver_rounds {
         rounds = round;
         let mut next = state.clone();
@@ -377,12 +345,7 @@ pub fn mesh_volume(
                     });
                     best_u.map(|(_, u)| state.0[u as usize])
                 } else {
-                    super::sampling::perturbed_candidate(
-                        &cand,
-                        &cand_grid,
-                        state.0[v as usize],
-                        round,
-                    )
+                    super::sampling::perturbed_candidate(&cand, &cand_grid, state.0[v as usize], round)
                 };
                 if let Some(c) = c {
                     next.0[v as usize] = c;
@@ -391,18 +354,13 @@ pub fn mesh_volume(
             } else {
                 let i = (v - ns) as usize;
                 let j = super::sampling::jitter(i as u32, round, h, 0.15);
-                next.1[i] = [
-                    lattice[i][0] + j[0],
-                    lattice[i][1] + j[1],
-                    lattice[i][2] + j[2],
-                ];
+                next.1[i] = [lattice[i][0] + j[0], lattice[i][1] + j[1], lattice[i][2] + j[2]];
                 moves.push(v);
             }
         }
         let mut pts: Vec<[f64; 3]> = next.0.iter().map(|&i| cand.pts[i as usize]).collect();
         pts.extend_from_slice(&next.1);
-        let (sliver_tets, attempt) =
-            build_attempt(&pts, &inside, &dist_to_input, params.sliver_angle, &t0);
+        let (sliver_tets, attempt) = build_attempt(&pts, &inside, &dist_to_input, params.sliver_angle, &t0);
         trace(
             &t0,
             format_args!(
@@ -428,10 +386,7 @@ pub fn mesh_volume(
             if tet.iter().any(|&v| flagged[v as usize]) {
                 continue;
             }
-            let v = *tet
-                .iter()
-                .min_by_key(|&&v| (sampling_rank(v, round), v))
-                .expect("four vertices");
+            let v = *tet.iter().min_by_key(|&&v| (sampling_rank(v, round), v)).expect("four vertices");
             flagged[v as usize] = true;
             new_problems.push(v);
         }
@@ -445,9 +400,7 @@ pub fn mesh_volume(
                 let (ka, kb) = (attempt.bad_vertices.len(), b.bad_vertices.len());
                 ka < kb
                     || (ka == kb && attempt.min_dihedral > b.min_dihedral)
-                    || (ka == kb
-                        && attempt.min_dihedral == b.min_dihedral
-                        && attempt.slivers < b.slivers)
+                    || (ka == kb && attempt.min_dihedral == b.min_dihedral && attempt.slivers < b.slivers)
             }
         };
         let done = attempt.bad_vertices.is_empty() && attempt.slivers == 0;
@@ -531,12 +484,7 @@ fn build_attempt(
         }
         c
     };
-    let kept: Vec<bool> = dt
-        .tets
-        .par_iter()
-        .with_min_len(512)
-        .map(|t| inside.inside(&centroid(t)))
-        .collect();
+    let kept: Vec<bool> = dt.tets.par_iter().with_min_len(512).map(|t| inside.inside(&centroid(t))).collect();
     trace(t0, format_args!("  classified"));
     let mut cx = Complex::new(pts, dt.tets, dt.nbr, kept);
     let tets_ref = cx.tets.clone();
@@ -546,38 +494,19 @@ fn build_attempt(
     cx.peel_slivers(sliver_angle);
     trace(t0, format_args!("  peeled"));
     let bad = cx.repair_manifold(&score, 8);
-    let mut tets: Vec<[u32; 4]> = cx
-        .tets
-        .iter()
-        .zip(&cx.kept)
-        .filter(|(_, k)| **k)
-        .map(|(t, _)| *t)
-        .collect();
+    let mut tets: Vec<[u32; 4]> = cx.tets.iter().zip(&cx.kept).filter(|(_, k)| **k).map(|(t, _)| *t).collect();
     let flips = super::complex::flip_slivers(pts, &mut tets, sliver_angle, 4);
     let quality: Vec<f64> = tets
         .par_iter()
         .with_min_len(512)
         .map(|t| super::quality::min_dihedral_deg(&t.map(|v| pts[v as usize])))
         .collect();
-    let sliver_tets: Vec<[u32; 4]> = tets
-        .iter()
-        .zip(&quality)
-        .filter(|(_, &q)| q < sliver_angle)
-        .map(|(t, _)| *t)
-        .collect();
+    let sliver_tets: Vec<[u32; 4]> =
+        tets.iter().zip(&quality).filter(|(_, &q)| q < sliver_angle).map(|(t, _)| *t).collect();
     let min_dihedral = quality.iter().copied().fold(f64::INFINITY, f64::min);
     trace(t0, format_args!("  {flips} flips"));
     let slivers = sliver_tets.clone();
-    (
-        sliver_tets,
-        Attempt {
-            pts: pts.to_vec(),
-            tets,
-            bad_vertices: bad,
-            slivers: slivers.len(),
-            min_dihedral,
-        },
-    )
+    (sliver_tets, Attempt { pts: pts.to_vec(), tets, bad_vertices: bad, slivers: slivers.len(), min_dihedral })
 }
 
 /// Compact the kept tets into a [`TetMesh`] and measure it.
@@ -597,19 +526,13 @@ fn finish(
             }
         }
     }
-    let tets: Vec<[u32; 4]> = a
-        .tets
-        .iter()
-        .map(|t| t.map(|v| new_id[v as usize]))
-        .collect();
+    let tets: Vec<[u32; 4]> = a.tets.iter().map(|t| t.map(|v| new_id[v as usize])).collect();
     let report = measure(&points, &tets, input, locator, sliver_angle);
     let mesh = TetMesh {
         points: points.iter().map(|p| P3::new(p[0], p[1], p[2])).collect(),
         tets,
         point_data: Default::default(),
-        cell_data: msml_geom::Attributes {
-            arrays: vec![DataArray::int32("Materials", vec![1; a.tets.len()])],
-        },
+        cell_data: msml_geom::Attributes { arrays: vec![DataArray::int32("Materials", vec![1; a.tets.len()])] },
         coord_type: msml_geom::CoordType::Float64,
     };
     Ok((mesh, report))
@@ -658,20 +581,13 @@ fn measure(
             (dihedral_angles(&p), radius_edge_ratio(&p), tet_volume(&p))
         })
         .collect();
-    let mut dihedrals: Vec<f64> = per_tet
-        .iter()
-        .flat_map(|x| x.0)
-        .map(f64::to_degrees)
-        .collect();
+    let mut dihedrals: Vec<f64> = per_tet.iter().flat_map(|x| x.0).map(f64::to_degrees).collect();
     dihedrals.par_sort_unstable_by(f64::total_cmp);
     let mut ratios: Vec<f64> = per_tet.iter().map(|x| x.1).collect();
     ratios.par_sort_unstable_by(f64::total_cmp);
     let volume: f64 = per_tet.iter().map(|x| x.2).sum();
     let min_tet_volume = per_tet.iter().map(|x| x.2).fold(f64::INFINITY, f64::min);
-    let slivers_left = per_tet
-        .iter()
-        .filter(|x| x.0.iter().any(|a| a.to_degrees() < sliver_angle))
-        .count();
+    let slivers_left = per_tet.iter().filter(|x| x.0.iter().any(|a| a.to_degrees() < sliver_angle)).count();
     let faces = boundary_faces(tets);
     let mut area = 0.0;
     let mut min_facet_angle = f64::INFINITY;
@@ -687,15 +603,10 @@ fn measure(
     }
     // Closed 2-manifold: every boundary edge in exactly two facets, one in each direction, and every boundary
     // vertex link a single cycle (checked through the edge fan count: #facets at v == #distinct edges at v).
-    let mut half: Vec<(u32, u32)> = faces
-        .iter()
-        .flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])])
-        .collect();
+    let mut half: Vec<(u32, u32)> = faces.iter().flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])]).collect();
     half.par_sort_unstable();
-    let edges_ok = half.windows(2).all(|w| w[0] != w[1])
-        && half
-            .iter()
-            .all(|&(a, b)| half.binary_search(&(b, a)).is_ok());
+    let edges_ok =
+        half.windows(2).all(|w| w[0] != w[1]) && half.iter().all(|&(a, b)| half.binary_search(&(b, a)).is_ok());
     let bsurf = TriSurface {
         points: pts.iter().map(|p| P3::new(p[0], p[1], p[2])).collect(),
         triangles: faces.clone(),
@@ -758,10 +669,7 @@ fn measure(
         boundary_faces: faces.len(),
         components: components(tets),
         min_dihedral_deg: dihedrals.first().copied().unwrap_or(f64::NAN),
-        median_dihedral_deg: dihedrals
-            .get(dihedrals.len() / 2)
-            .copied()
-            .unwrap_or(f64::NAN),
+        median_dihedral_deg: dihedrals.get(dihedrals.len() / 2).copied().unwrap_or(f64::NAN),
         max_radius_edge: ratios.last().copied().unwrap_or(f64::NAN),
         median_radius_edge: ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN),
         min_tet_volume,
@@ -810,7 +718,5 @@ pub fn components(tets: &[[u32; 4]]) -> usize {
             }
         }
     }
-    (0..tets.len() as u32)
-        .filter(|&i| find(&mut parent, i) == i)
-        .count()
+    (0..tets.len() as u32).filter(|&i| find(&mut parent, i) == i).count()
 }

@@ -60,6 +60,4 @@ pub mod quality;
 pub mod sampling;
 pub mod surface;
 
-pub use mesher::{
-    boundary_faces, components, mesh_volume, MeshQualityReport, MeshingError, MeshingParams,
-};
+pub use mesher::{boundary_faces, components, mesh_volume, MeshQualityReport, MeshingError, MeshingParams};

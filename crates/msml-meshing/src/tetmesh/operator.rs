@@ -12,35 +12,28 @@ use super::{mesh_volume, MeshQualityReport, MeshingError, MeshingParams};
 
 fn domain(e: MeshingError) -> OperatorError {
     match e {
-        MeshingError::InvalidParameter {
-            name,
-            value,
-            reason,
-        } => OperatorError::param(name, format!("{}: {value} {reason}", "E401")),
+        MeshingError::InvalidParameter { name, value, reason } => {
+            OperatorError::param(name, format!("{}: {value} {reason}", "E401"))
+        }
         other => OperatorError::domain(other.code(), other.to_string()),
     }
 }
 
 /// Shared tail of both operators: read, mesh, write, report.
-fn run_mesher(
-    ctx: &mut TaskContext<'_>,
-    params: &MeshingParams,
-) -> Result<MeshQualityReport, OperatorError> {
+fn run_mesher(ctx: &mut TaskContext<'_>, params: &MeshingParams) -> Result<MeshQualityReport, OperatorError> {
     let input = ctx.input_path("surfaceMesh")?.to_path_buf();
     let surface = read_surface(&input).map_err(|e| OperatorError::file(&input, e))?;
     ctx.check_cancelled()?;
     ctx.progress(0.05);
     let (mesh, report) = mesh_volume(&surface, params).map_err(|e| match e {
-        MeshingError::InvalidSurface { code, what } => OperatorError::domain(
-            code,
-            format!("{}: invalid input surface: {what}", input.display()),
-        ),
+        MeshingError::InvalidSurface { code, what } => {
+            OperatorError::domain(code, format!("{}: invalid input surface: {what}", input.display()))
+        }
         other => domain(other),
     })?;
     ctx.progress(0.9);
     let out = ctx.output_path("mesh")?;
-    write_tet_mesh(&out, &mesh, &WriteOptions::default())
-        .map_err(|e| OperatorError::file(&out, e))?;
+    write_tet_mesh(&out, &mesh, &WriteOptions::default()).map_err(|e| OperatorError::file(&out, e))?;
     for line in report.to_string().lines() {
         ctx.info(line);
     }
@@ -79,11 +72,7 @@ impl Operator for CgalMeshVolumeFromSurface {
         run_mesher(ctx, &p).map(|_| ())
     }
 }
-register_operator!(
-    "CGALMeshVolumeFromSurface",
-    "1.0.0",
-    CgalMeshVolumeFromSurface
-);
+register_operator!("CGALMeshVolumeFromSurface", "1.0.0", CgalMeshVolumeFromSurface);
 
 /// `SurfaceToVolumeMesh`: in `surfaceMesh`, out `mesh`; parameters `targetEdgeLength` (required),
 /// `maxCellSize` (default `targetEdgeLength`), `surfaceTolerance` (default `targetEdgeLength/2`),
@@ -100,11 +89,7 @@ impl Operator for SurfaceToVolumeMesh {
         p.sliver_angle = ctx.param_f64_or("minDihedralAngle", 6.0)?;
         p.check_self_intersections = ctx.param_bool_or("checkSelfIntersections", true)?;
         let rename = |e: MeshingError| match e {
-            MeshingError::InvalidParameter {
-                name,
-                value,
-                reason,
-            } => {
+            MeshingError::InvalidParameter { name, value, reason } => {
                 let generic = match name {
                     "facetSize" => "targetEdgeLength",
                     "cellSize" => "maxCellSize",

@@ -5,11 +5,7 @@ use robust::{Coord, Coord3D};
 
 #[inline]
 fn c3(p: &[f64; 3]) -> Coord3D<f64> {
-    Coord3D {
-        x: p[0],
-        y: p[1],
-        z: p[2],
-    }
+    Coord3D { x: p[0], y: p[1], z: p[2] }
 }
 
 /// Exact sign-correct orientation: positive when `d` lies on the side of plane `abc` that `(b−a)×(c−a)`
@@ -31,11 +27,7 @@ pub fn insphere(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3], d: &[f64; 3], e: &[f64
 /// Exact 2-D orientation of the xy projections: positive when `abc` turns counter-clockwise.
 #[inline]
 pub fn orient2d_xy(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> f64 {
-    robust::orient2d(
-        Coord { x: a[0], y: a[1] },
-        Coord { x: b[0], y: b[1] },
-        Coord { x: c[0], y: c[1] },
-    )
+    robust::orient2d(Coord { x: a[0], y: a[1] }, Coord { x: b[0], y: b[1] }, Coord { x: c[0], y: c[1] })
 }
 
 /// Side of the projected, directed edge `ab` on which the projected point `p` lies, after the symbolic
@@ -84,9 +76,6 @@ mod tests {
         assert!(insphere(&o, &x, &y, &z, &[2.0, 2.0, 2.0]) < 0.0);
         assert_eq!(insphere(&o, &x, &y, &z, &[1.0, 1.0, 0.0]), 0.0);
         assert!(orient2d_xy(&o, &x, &y) > 0.0);
-        assert_eq!(
-            side_perturbed(&o, &x, &[0.5, 0.0, 0.0]),
-            -side_perturbed(&x, &o, &[0.5, 0.0, 0.0])
-        );
+        assert_eq!(side_perturbed(&o, &x, &[0.5, 0.0, 0.0]), -side_perturbed(&x, &o, &[0.5, 0.0, 0.0]));
     }
 }

@@ -5,10 +5,7 @@ use super::surface::{cross, dot, norm, sub};
 /// Signed volume of tet `abcd` (positive for msml's orientation).
 #[inline]
 pub fn tet_volume(p: &[[f64; 3]; 4]) -> f64 {
-    dot(
-        &cross(&sub(&p[1], &p[0]), &sub(&p[2], &p[0])),
-        &sub(&p[3], &p[0]),
-    ) / 6.0
+    dot(&cross(&sub(&p[1], &p[0]), &sub(&p[2], &p[0])), &sub(&p[3], &p[0])) / 6.0
 }
 
 /// The six dihedral angles of a tet in radians (edge order 01, 02, 03, 12, 13, 23).
@@ -29,10 +26,7 @@ pub fn dihedral_angles(p: &[[f64; 3]; 4]) -> [f64; 6] {
 
 /// Smallest dihedral angle in degrees.
 pub fn min_dihedral_deg(p: &[[f64; 3]; 4]) -> f64 {
-    dihedral_angles(p)
-        .iter()
-        .fold(f64::INFINITY, |a, &b| a.min(b))
-        .to_degrees()
+    dihedral_angles(p).iter().fold(f64::INFINITY, |a, &b| a.min(b)).to_degrees()
 }
 
 /// Circumradius divided by the shortest edge (√6/4 ≈ 0.612 for the regular tet).
@@ -45,11 +39,7 @@ pub fn radius_edge_ratio(p: &[[f64; 3]; 4]) -> f64 {
         let t1 = cross(&b, &c).map(|x| x * dot(&a, &a));
         let t2 = cross(&c, &a).map(|x| x * dot(&b, &b));
         let t3 = cross(&a, &b).map(|x| x * dot(&c, &c));
-        [
-            t1[0] + t2[0] + t3[0],
-            t1[1] + t2[1] + t3[1],
-            t1[2] + t2[2] + t3[2],
-        ]
+        [t1[0] + t2[0] + t3[0], t1[1] + t2[1] + t3[1], t1[2] + t2[2] + t3[2]]
     };
     let r = norm(&num) / det.abs();
     let mut lmin = f64::INFINITY;
@@ -67,17 +57,8 @@ mod tests {
 
     #[test]
     fn regular_tet() {
-        let p = [
-            [1.0, 1.0, 1.0],
-            [1.0, -1.0, -1.0],
-            [-1.0, 1.0, -1.0],
-            [-1.0, -1.0, 1.0],
-        ];
-        let p = if tet_volume(&p) < 0.0 {
-            [p[1], p[0], p[2], p[3]]
-        } else {
-            p
-        };
+        let p = [[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]];
+        let p = if tet_volume(&p) < 0.0 { [p[1], p[0], p[2], p[3]] } else { p };
         for a in dihedral_angles(&p) {
             assert!((a.to_degrees() - 70.528_779).abs() < 1e-5);
         }
@@ -87,12 +68,7 @@ mod tests {
 
     #[test]
     fn right_corner_tet() {
-        let p = [
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, 0.0, 1.0],
-        ];
+        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         let d = dihedral_angles(&p).map(|a| a.to_degrees());
         // Edges at the corner are right angles; the others are acos(1/√3) = 54.7356°.
         for k in 0..3 {

@@ -67,15 +67,7 @@ pub fn candidates(s: &ClosedSurface, spacing: f64, facet_distance: f64) -> Candi
     }
     let vspacing: Vec<f64> = turn
         .iter()
-        .map(|&k| {
-            if k > 0.0 {
-                spacing
-                    .min((8.0 * facet_distance / k).sqrt())
-                    .max(0.3 * spacing)
-            } else {
-                spacing
-            }
-        })
+        .map(|&k| if k > 0.0 { spacing.min((8.0 * facet_distance / k).sqrt()).max(0.3 * spacing) } else { spacing })
         .collect();
     let fine = spacing / 2.5;
     let mut pts = s.pts.clone();
@@ -89,51 +81,28 @@ pub fn candidates(s: &ClosedSurface, spacing: f64, facet_distance: f64) -> Candi
         let m = (l / fine).ceil() as usize;
         for i in 1..m {
             let t = i as f64 / m as f64;
-            pts.push([
-                a[0] + t * (b[0] - a[0]),
-                a[1] + t * (b[1] - a[1]),
-                a[2] + t * (b[2] - a[2]),
-            ]);
-            nrm.push(lerp_normal(
-                &[vn[e[0] as usize], vn[e[1] as usize]],
-                &[1.0 - t, t],
-            ));
+            pts.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])]);
+            nrm.push(lerp_normal(&[vn[e[0] as usize], vn[e[1] as usize]], &[1.0 - t, t]));
             spc.push(vspacing[e[0] as usize].min(vspacing[e[1] as usize]));
         }
     }
     // Points inside large triangles.
     for t in &s.tris {
         let p = t.map(|v| s.pts[v as usize]);
-        let l = (0..3)
-            .map(|k| norm(&sub(&p[(k + 1) % 3], &p[k])))
-            .fold(0.0, f64::max);
+        let l = (0..3).map(|k| norm(&sub(&p[(k + 1) % 3], &p[k]))).fold(0.0, f64::max);
         let m = (l / fine).ceil() as usize;
-        let sp = t
-            .iter()
-            .map(|&v| vspacing[v as usize])
-            .fold(f64::INFINITY, f64::min);
+        let sp = t.iter().map(|&v| vspacing[v as usize]).fold(f64::INFINITY, f64::min);
         for i in 1..m {
             for j in 1..m - i {
                 let k = m - i - j;
-                let w = [
-                    i as f64 / m as f64,
-                    j as f64 / m as f64,
-                    k as f64 / m as f64,
-                ];
+                let w = [i as f64 / m as f64, j as f64 / m as f64, k as f64 / m as f64];
                 pts.push([0, 1, 2].map(|c| w[0] * p[0][c] + w[1] * p[1][c] + w[2] * p[2][c]));
-                nrm.push(lerp_normal(
-                    &[vn[t[0] as usize], vn[t[1] as usize], vn[t[2] as usize]],
-                    &w,
-                ));
+                nrm.push(lerp_normal(&[vn[t[0] as usize], vn[t[1] as usize], vn[t[2] as usize]], &w));
                 spc.push(sp);
             }
         }
     }
-    Candidates {
-        pts,
-        nrm,
-        spacing: spc,
-    }
+    Candidates { pts, nrm, spacing: spc }
 }
 
 /// A cheap multiplicative hasher for integer cell keys (SipHash dominates grid lookups otherwise).
@@ -165,10 +134,7 @@ pub struct PointGrid {
 impl PointGrid {
     /// Grid of `pts` with cell size `h`.
     pub fn new(pts: &[[f64; 3]], h: f64) -> Self {
-        let mut g = PointGrid {
-            h,
-            cells: CellMap::default(),
-        };
+        let mut g = PointGrid { h, cells: CellMap::default() };
         for (i, p) in pts.iter().enumerate() {
             g.insert(p, i as u32);
         }
@@ -176,18 +142,11 @@ impl PointGrid {
     }
     /// Empty grid.
     pub fn empty(h: f64) -> Self {
-        PointGrid {
-            h,
-            cells: CellMap::default(),
-        }
+        PointGrid { h, cells: CellMap::default() }
     }
     #[inline]
     fn key(&self, p: &[f64; 3]) -> (i64, i64, i64) {
-        (
-            (p[0] / self.h).floor() as i64,
-            (p[1] / self.h).floor() as i64,
-            (p[2] / self.h).floor() as i64,
-        )
+        ((p[0] / self.h).floor() as i64, (p[1] / self.h).floor() as i64, (p[2] / self.h).floor() as i64)
     }
     /// Add point `i` at `p`.
     pub fn insert(&mut self, p: &[f64; 3], i: u32) {
@@ -218,9 +177,7 @@ pub const SAME_SHEET_DOT: f64 = -0.5;
 /// Maximal Poisson-disk selection over the candidates in a hashed (deterministic, seed-free) order.
 /// Returns candidate indices of the samples, sorted.
 pub fn poisson_select(c: &Candidates, base_spacing: f64) -> Vec<u32> {
-    let mut order: Vec<(u64, u32)> = (0..c.pts.len() as u32)
-        .map(|i| (hash(i as u64), i))
-        .collect();
+    let mut order: Vec<(u64, u32)> = (0..c.pts.len() as u32).map(|i| (hash(i as u64), i)).collect();
     order.sort_unstable();
     let mut grid = PointGrid::empty(base_spacing);
     let mut chosen = Vec::new();
@@ -275,11 +232,7 @@ pub fn interior_lattice(
     for z in 0..dims[2] {
         for y in 0..dims[1] {
             for x in 0..dims[0] {
-                let p = [
-                    lo[0] + x as f64 * h,
-                    lo[1] + y as f64 * h,
-                    lo[2] + z as f64 * h,
-                ];
+                let p = [lo[0] + x as f64 * h, lo[1] + y as f64 * h, lo[2] + z as f64 * h];
                 cand.push(p);
                 cand.push([p[0] + h / 2.0, p[1] + h / 2.0, p[2] + h / 2.0]);
             }
@@ -288,18 +241,9 @@ pub fn interior_lattice(
     let keep: Vec<bool> = cand
         .par_iter()
         .with_min_len(1024)
-        .map(|p| {
-            inside.inside(p)
-                && locator
-                    .closest_point_within(&P3::new(p[0], p[1], p[2]), clearance)
-                    .is_none()
-        })
+        .map(|p| inside.inside(p) && locator.closest_point_within(&P3::new(p[0], p[1], p[2]), clearance).is_none())
         .collect();
-    cand.into_iter()
-        .zip(keep)
-        .filter(|(_, k)| *k)
-        .map(|(p, _)| p)
-        .collect()
+    cand.into_iter().zip(keep).filter(|(_, k)| *k).map(|(p, _)| p).collect()
 }
 
 /// A deterministic small displacement of interior point `i` in round `round` (fraction `amp` of `h`).

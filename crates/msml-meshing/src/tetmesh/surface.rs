@@ -28,11 +28,7 @@ pub(crate) fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
 }
 #[inline]
 pub(crate) fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 #[inline]
 pub(crate) fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
@@ -45,20 +41,13 @@ pub(crate) fn norm(a: &[f64; 3]) -> f64 {
 
 impl ClosedSurface {
     /// Check and convert a triangle surface. Errors name the offending entity.
-    pub fn new(
-        points: &[[f64; 3]],
-        tris: &[[u32; 3]],
-        check_self_intersections: bool,
-    ) -> Result<Self, MeshingError> {
+    pub fn new(points: &[[f64; 3]], tris: &[[u32; 3]], check_self_intersections: bool) -> Result<Self, MeshingError> {
         if tris.is_empty() {
             return Err(MeshingError::EmptyInput);
         }
         for (i, p) in points.iter().enumerate() {
             if !p.iter().all(|x| x.is_finite()) {
-                return Err(MeshingError::InvalidSurface {
-                    code: "E412",
-                    what: format!("point {i} is not finite"),
-                });
+                return Err(MeshingError::InvalidSurface { code: "E412", what: format!("point {i} is not finite") });
             }
         }
         let n = points.len() as u32;
@@ -76,15 +65,9 @@ impl ClosedSurface {
                 });
             }
             let a = &points[tri[0] as usize];
-            let nrm = cross(
-                &sub(&points[tri[1] as usize], a),
-                &sub(&points[tri[2] as usize], a),
-            );
+            let nrm = cross(&sub(&points[tri[1] as usize], a), &sub(&points[tri[2] as usize], a));
             if norm(&nrm) == 0.0 {
-                return Err(MeshingError::InvalidSurface {
-                    code: "E413",
-                    what: format!("triangle {t} has zero area"),
-                });
+                return Err(MeshingError::InvalidSurface { code: "E413", what: format!("triangle {t} has zero area") });
             }
         }
         // Directed half-edges: each must appear once, and its twin once (closed, oriented, edge-manifold).
@@ -151,9 +134,7 @@ impl ClosedSurface {
                 let tri = tris[cur.2 as usize];
                 let k = tri.iter().position(|&x| x == v).unwrap();
                 let b = tri[(k + 2) % 3];
-                let idx = half[r.clone()]
-                    .binary_search_by(|x| x.1.cmp(&b))
-                    .map(|i| i + r.start);
+                let idx = half[r.clone()].binary_search_by(|x| x.1.cmp(&b)).map(|i| i + r.start);
                 match idx {
                     Ok(i) => cur = half[i],
                     Err(_) => break,
@@ -165,9 +146,7 @@ impl ClosedSurface {
             if seen != deg {
                 return Err(MeshingError::InvalidSurface {
                     code: "E411",
-                    what: format!(
-                        "vertex {v} is non-manifold: its triangles form more than one fan"
-                    ),
+                    what: format!("vertex {v} is non-manifold: its triangles form more than one fan"),
                 });
             }
         }
@@ -180,10 +159,7 @@ impl ClosedSurface {
             volume += dot(a, &cross(b, c)) / 6.0;
             area += norm(&cross(&sub(b, a), &sub(c, a))) / 2.0;
         }
-        let mean_edge = edges
-            .iter()
-            .map(|e| norm(&sub(&points[e[0] as usize], &points[e[1] as usize])))
-            .sum::<f64>()
+        let mean_edge = edges.iter().map(|e| norm(&sub(&points[e[0] as usize], &points[e[1] as usize]))).sum::<f64>()
             / edges.len() as f64;
         if !(volume > 0.0) {
             return Err(MeshingError::InvalidSurface {
@@ -191,14 +167,7 @@ impl ClosedSurface {
                 what: format!("enclosed volume is {volume:.6e}: the surface is inside-out (triangles must turn counter-clockwise seen from outside)"),
             });
         }
-        let s = ClosedSurface {
-            pts: points.to_vec(),
-            tris: tris.to_vec(),
-            edges,
-            volume,
-            area,
-            mean_edge,
-        };
+        let s = ClosedSurface { pts: points.to_vec(), tris: tris.to_vec(), edges, volume, area, mean_edge };
         if check_self_intersections {
             s.check_self_intersections()?;
         }
@@ -210,23 +179,17 @@ impl ClosedSurface {
     /// uniform grid, so the cost is linear in the surface size.
     fn check_self_intersections(&self) -> Result<(), MeshingError> {
         let grid = TriGrid::new(&self.pts, &self.tris, 1.5 * self.mean_edge);
-        let bad = (0..self.tris.len() as u32)
-            .into_par_iter()
-            .find_first(|&t| {
-                let mut cand = Vec::new();
-                grid.candidates_near_triangle(&self.pts, self.tris[t as usize], &mut cand);
-                cand.iter().any(|&u| {
-                    u > t && tris_intersect(&self.pts, self.tris[t as usize], self.tris[u as usize])
-                })
-            });
+        let bad = (0..self.tris.len() as u32).into_par_iter().find_first(|&t| {
+            let mut cand = Vec::new();
+            grid.candidates_near_triangle(&self.pts, self.tris[t as usize], &mut cand);
+            cand.iter().any(|&u| u > t && tris_intersect(&self.pts, self.tris[t as usize], self.tris[u as usize]))
+        });
         if let Some(t) = bad {
             let mut cand = Vec::new();
             grid.candidates_near_triangle(&self.pts, self.tris[t as usize], &mut cand);
             let u = cand
                 .into_iter()
-                .find(|&u| {
-                    u > t && tris_intersect(&self.pts, self.tris[t as usize], self.tris[u as usize])
-                })
+                .find(|&u| u > t && tris_intersect(&self.pts, self.tris[t as usize], self.tris[u as usize]))
                 .unwrap_or(t);
             return Err(MeshingError::InvalidSurface {
                 code: "E415",
@@ -239,13 +202,7 @@ impl ClosedSurface {
 
 /// Does segment `pq` properly cross triangle `abc` (exact; touching counts as crossing only for interior
 /// contact)? Used by the self-intersection check.
-fn segment_crosses_triangle(
-    p: &[f64; 3],
-    q: &[f64; 3],
-    a: &[f64; 3],
-    b: &[f64; 3],
-    c: &[f64; 3],
-) -> bool {
+fn segment_crosses_triangle(p: &[f64; 3], q: &[f64; 3], a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> bool {
     let sp = orient3d(a, b, c, p);
     let sq = orient3d(a, b, c, q);
     if (sp > 0.0 && sq > 0.0) || (sp < 0.0 && sq < 0.0) || (sp == 0.0 && sq == 0.0) {
@@ -304,22 +261,12 @@ impl TriGrid {
             }
         }
         let mut h = h.max(1e-9);
-        let cells = |h: f64| {
-            (0..3)
-                .map(|k| ((hi[k] - lo[k]) / h) as usize + 1)
-                .product::<usize>()
-        };
+        let cells = |h: f64| (0..3).map(|k| ((hi[k] - lo[k]) / h) as usize + 1).product::<usize>();
         while cells(h) > 8 * tris.len() + 1000 {
             h *= 1.25;
         }
         let dims = [0, 1, 2].map(|k| ((hi[k] - lo[k]) / h) as usize + 1);
-        let mut g = TriGrid {
-            lo,
-            h,
-            dims,
-            start: vec![],
-            items: vec![],
-        };
+        let mut g = TriGrid { lo, h, dims, start: vec![], items: vec![] };
         let ranges: Vec<([usize; 3], [usize; 3])> = tris
             .iter()
             .map(|t| {
@@ -398,9 +345,7 @@ impl TriGrid {
             for y in ca[1]..=cb[1] {
                 for x in ca[0]..=cb[0] {
                     let c = self.lin(x, y, z);
-                    out.extend_from_slice(
-                        &self.items[self.start[c] as usize..self.start[c + 1] as usize],
-                    );
+                    out.extend_from_slice(&self.items[self.start[c] as usize..self.start[c + 1] as usize]);
                 }
             }
         }
@@ -436,24 +381,15 @@ impl InsideOracle {
             }
         }
         let mut h = h.max(1e-9);
-        while ((hi[0] - lo[0]) / h + 1.0) * ((hi[1] - lo[1]) / h + 1.0)
-            > (4 * tris.len() + 1000) as f64
-        {
+        while ((hi[0] - lo[0]) / h + 1.0) * ((hi[1] - lo[1]) / h + 1.0) > (4 * tris.len() + 1000) as f64 {
             h *= 1.25;
         }
-        let dims = [
-            ((hi[0] - lo[0]) / h) as usize + 1,
-            ((hi[1] - lo[1]) / h) as usize + 1,
-        ];
+        let dims = [((hi[0] - lo[0]) / h) as usize + 1, ((hi[1] - lo[1]) / h) as usize + 1];
         let cell = |x: f64, k: usize| (((x - lo[k]) / h).max(0.0) as usize).min(dims[k] - 1);
         let sign: Vec<i8> = tris
             .iter()
             .map(|t| {
-                let o = orient2d_xy(
-                    &pts[t[0] as usize],
-                    &pts[t[1] as usize],
-                    &pts[t[2] as usize],
-                );
+                let o = orient2d_xy(&pts[t[0] as usize], &pts[t[1] as usize], &pts[t[2] as usize]);
                 if o > 0.0 {
                     1
                 } else if o < 0.0 {
@@ -506,16 +442,7 @@ impl InsideOracle {
                 }
             }
         }
-        InsideOracle {
-            lo,
-            h,
-            dims,
-            start: count,
-            items,
-            pts: pts.to_vec(),
-            tris: tris.to_vec(),
-            sign,
-        }
+        InsideOracle { lo, h, dims, start: count, items, pts: pts.to_vec(), tris: tris.to_vec(), sign }
     }
 
     /// Winding number of the surface around `p` (1 inside, 0 outside for a simple closed surface).
@@ -533,10 +460,7 @@ impl InsideOracle {
             let a = &self.pts[tri[0] as usize];
             let b = &self.pts[tri[1] as usize];
             let cc = &self.pts[tri[2] as usize];
-            if side_perturbed(a, b, p) != s
-                || side_perturbed(b, cc, p) != s
-                || side_perturbed(cc, a, p) != s
-            {
+            if side_perturbed(a, b, p) != s || side_perturbed(b, cc, p) != s || side_perturbed(cc, a, p) != s {
                 continue;
             }
             // Above p: for an upward (s = +1) triangle p is below the plane when orient3d < 0.
@@ -560,10 +484,7 @@ pub fn smoothed_vertex_normals(s: &ClosedSurface, iterations: usize) -> Vec<[f64
     let mut nrm = vec![[0.0f64; 3]; s.pts.len()];
     for t in &s.tris {
         let a = &s.pts[t[0] as usize];
-        let n = cross(
-            &sub(&s.pts[t[1] as usize], a),
-            &sub(&s.pts[t[2] as usize], a),
-        );
+        let n = cross(&sub(&s.pts[t[1] as usize], a), &sub(&s.pts[t[2] as usize], a));
         for &v in t {
             for k in 0..3 {
                 nrm[v as usize][k] += n[k];

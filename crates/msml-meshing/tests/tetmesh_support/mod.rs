@@ -14,10 +14,7 @@ pub struct Shape {
 
 fn surface(points: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> TriSurface {
     TriSurface {
-        points: points
-            .into_iter()
-            .map(|p| P3::new(p[0], p[1], p[2]))
-            .collect(),
+        points: points.into_iter().map(|p| P3::new(p[0], p[1], p[2])).collect(),
         triangles,
         ..Default::default()
     }
@@ -85,18 +82,10 @@ pub fn sphere(r: f64, c: [f64; 3], levels: usize) -> Shape {
         .into_iter()
         .map(|p| {
             let l = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-            [
-                c[0] + r * p[0] / l,
-                c[1] + r * p[1] / l,
-                c[2] + r * p[2] / l,
-            ]
+            [c[0] + r * p[0] / l, c[1] + r * p[1] / l, c[2] + r * p[2] / l]
         })
         .collect();
-    Shape {
-        surface: surface(pts, tris),
-        exact_volume: 4.0 / 3.0 * PI * r.powi(3),
-        exact_area: 4.0 * PI * r * r,
-    }
+    Shape { surface: surface(pts, tris), exact_volume: 4.0 / 3.0 * PI * r.powi(3), exact_area: 4.0 * PI * r * r }
 }
 
 /// Torus with tube centre radius `big_r` and tube radius `r` around the z axis, `nu × nv` quads.
@@ -129,67 +118,53 @@ pub fn torus(big_r: f64, r: f64, nu: usize, nv: usize) -> Shape {
 
 /// A spherical-cap shell: outer radius `r_out`, thickness `t`, polar half-angle `alpha` (radians), closed by a
 /// conical rim. `n_theta` rings per cap, `n_phi` vertices per ring, `n_rim` segments across the rim.
-pub fn cap_shell(
-    r_out: f64,
-    t: f64,
-    alpha: f64,
-    n_theta: usize,
-    n_phi: usize,
-    n_rim: usize,
-) -> Shape {
+pub fn cap_shell(r_out: f64, t: f64, alpha: f64, n_theta: usize, n_phi: usize, n_rim: usize) -> Shape {
     let r_in = r_out - t;
     let mut pts: Vec<[f64; 3]> = Vec::new();
     let mut tris: Vec<[u32; 3]> = Vec::new();
-    let sph = |r: f64, th: f64, ph: f64| {
-        [
-            r * th.sin() * ph.cos(),
-            r * th.sin() * ph.sin(),
-            r * th.cos(),
-        ]
-    };
+    let sph = |r: f64, th: f64, ph: f64| [r * th.sin() * ph.cos(), r * th.sin() * ph.sin(), r * th.cos()];
     // ring index helpers: rings[k] = first vertex id of ring k (n_phi vertices each).
-    let cap =
-        |r: f64, pts: &mut Vec<[f64; 3]>, tris: &mut Vec<[u32; 3]>, outward_up: bool| -> u32 {
-            let pole = pts.len() as u32;
-            pts.push([0.0, 0.0, r]);
-            let mut first = Vec::new();
-            for k in 1..=n_theta {
-                first.push(pts.len() as u32);
-                let th = alpha * k as f64 / n_theta as f64;
-                for j in 0..n_phi {
-                    // Stagger alternate rings to keep triangles well shaped.
-                    let ph = 2.0 * PI * (j as f64 + 0.5 * (k % 2) as f64) / n_phi as f64;
-                    pts.push(sph(r, th, ph));
-                }
+    let cap = |r: f64, pts: &mut Vec<[f64; 3]>, tris: &mut Vec<[u32; 3]>, outward_up: bool| -> u32 {
+        let pole = pts.len() as u32;
+        pts.push([0.0, 0.0, r]);
+        let mut first = Vec::new();
+        for k in 1..=n_theta {
+            first.push(pts.len() as u32);
+            let th = alpha * k as f64 / n_theta as f64;
+            for j in 0..n_phi {
+                // Stagger alternate rings to keep triangles well shaped.
+                let ph = 2.0 * PI * (j as f64 + 0.5 * (k % 2) as f64) / n_phi as f64;
+                pts.push(sph(r, th, ph));
             }
-            let push = |tri: [u32; 3], tris: &mut Vec<[u32; 3]>| {
-                if outward_up {
-                    tris.push(tri)
-                } else {
-                    tris.push([tri[0], tri[2], tri[1]])
-                }
-            };
-            let np = n_phi as u32;
-            for j in 0..np {
-                push([pole, first[0] + j, first[0] + (j + 1) % np], tris);
+        }
+        let push = |tri: [u32; 3], tris: &mut Vec<[u32; 3]>| {
+            if outward_up {
+                tris.push(tri)
+            } else {
+                tris.push([tri[0], tri[2], tri[1]])
             }
-            for k in 0..n_theta - 1 {
-                let a = first[k];
-                let b = first[k + 1];
-                for j in 0..np {
-                    let j1 = (j + 1) % np;
-                    if (k + 1) % 2 == 1 {
-                        // ring k even-staggered (offset 0.5 on odd k+1): outer ring vertex j sits between j and j+1.
-                        push([a + j, b + j, a + j1], tris);
-                        push([a + j1, b + j, b + j1], tris);
-                    } else {
-                        push([a + j, b + j1, a + j1], tris);
-                        push([a + j, b + j, b + j1], tris);
-                    }
-                }
-            }
-            *first.last().unwrap()
         };
+        let np = n_phi as u32;
+        for j in 0..np {
+            push([pole, first[0] + j, first[0] + (j + 1) % np], tris);
+        }
+        for k in 0..n_theta - 1 {
+            let a = first[k];
+            let b = first[k + 1];
+            for j in 0..np {
+                let j1 = (j + 1) % np;
+                if (k + 1) % 2 == 1 {
+                    // ring k even-staggered (offset 0.5 on odd k+1): outer ring vertex j sits between j and j+1.
+                    push([a + j, b + j, a + j1], tris);
+                    push([a + j1, b + j, b + j1], tris);
+                } else {
+                    push([a + j, b + j1, a + j1], tris);
+                    push([a + j, b + j, b + j1], tris);
+                }
+            }
+        }
+        *first.last().unwrap()
+    };
     let outer_last = cap(r_out, &mut pts, &mut tris, true);
     let inner_last = cap(r_in, &mut pts, &mut tris, false);
     // Rim: rings interpolated between the outer and inner last rings (same angles: same stagger parity).
@@ -216,13 +191,8 @@ pub fn cap_shell(
     }
     let h = 1.0 - alpha.cos();
     let exact_volume = 2.0 * PI / 3.0 * (r_out.powi(3) - r_in.powi(3)) * h;
-    let exact_area =
-        2.0 * PI * (r_out * r_out + r_in * r_in) * h + PI * (r_out + r_in) * alpha.sin() * t;
-    Shape {
-        surface: surface(pts, tris),
-        exact_volume,
-        exact_area,
-    }
+    let exact_area = 2.0 * PI * (r_out * r_out + r_in * r_in) * h + PI * (r_out + r_in) * alpha.sin() * t;
+    Shape { surface: surface(pts, tris), exact_volume, exact_area }
 }
 
 /// Independent checks of a tet mesh: every tet positive, boundary a closed oriented 2-manifold (each boundary
@@ -242,30 +212,18 @@ pub fn mesh_facts(m: &msml_geom::TetMesh) -> MeshFacts {
     let mut min_signed_volume = f64::INFINITY;
     let mut faces: BTreeMap<[u32; 3], (u32, [u32; 3])> = BTreeMap::new();
     for t in &m.tets {
-        let v = (p(t[1]) - p(t[0]))
-            .cross(&(p(t[2]) - p(t[0])))
-            .dot(&(p(t[3]) - p(t[0])))
-            / 6.0;
+        let v = (p(t[1]) - p(t[0])).cross(&(p(t[2]) - p(t[0]))).dot(&(p(t[3]) - p(t[0]))) / 6.0;
         volume += v;
         min_signed_volume = min_signed_volume.min(v);
         // Outward faces of a positive tet.
-        for f in [
-            [t[1], t[2], t[3]],
-            [t[0], t[3], t[2]],
-            [t[0], t[1], t[3]],
-            [t[0], t[2], t[1]],
-        ] {
+        for f in [[t[1], t[2], t[3]], [t[0], t[3], t[2]], [t[0], t[1], t[3]], [t[0], t[2], t[1]]] {
             let mut k = f;
             k.sort_unstable();
             let e = faces.entry(k).or_insert((0, f));
             e.0 += 1;
         }
     }
-    let boundary: Vec<[u32; 3]> = faces
-        .values()
-        .filter(|(c, _)| *c == 1)
-        .map(|(_, f)| *f)
-        .collect();
+    let boundary: Vec<[u32; 3]> = faces.values().filter(|(c, _)| *c == 1).map(|(_, f)| *f).collect();
     let interior_ok = faces.values().all(|(c, _)| *c <= 2);
     let mut directed: BTreeMap<(u32, u32), u32> = BTreeMap::new();
     let mut area = 0.0;
@@ -275,17 +233,12 @@ pub fn mesh_facts(m: &msml_geom::TetMesh) -> MeshFacts {
             *directed.entry((f[k], f[(k + 1) % 3])).or_insert(0) += 1;
         }
     }
-    let edges_ok = directed
-        .iter()
-        .all(|(&(a, b), &c)| c == 1 && directed.get(&(b, a)) == Some(&1));
+    let edges_ok = directed.iter().all(|(&(a, b), &c)| c == 1 && directed.get(&(b, a)) == Some(&1));
     // Vertex links: the boundary facets around each vertex form a single fan.
     let mut around: BTreeMap<u32, Vec<(u32, u32)>> = BTreeMap::new();
     for f in &boundary {
         for k in 0..3 {
-            around
-                .entry(f[k])
-                .or_default()
-                .push((f[(k + 1) % 3], f[(k + 2) % 3]));
+            around.entry(f[k]).or_default().push((f[(k + 1) % 3], f[(k + 2) % 3]));
         }
     }
     let fans_ok = around.values().all(|link| {
