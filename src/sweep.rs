@@ -2,8 +2,9 @@
 //!
 //! `msml sweep FILE --set ring_size=28,30,32 [--set other=a,b] …` runs the cartesian product of the value lists
 //! (first `--set` varies slowest), each scenario in its own folder `OUT/<name>=<value>[,<name>=<value>…]` with its
-//! own `manifest.json`, and all of them with the cache `OUT/.msml-cache` (or `--cache-dir`): a task whose inputs do
-//! not depend on the swept values runs once and is restored into the other scenario folders from the cache. A value
+//! own `manifest.json`, and all of them with the cache `OUT/.msml-cache` (or `--cache-dir`): the first scenario runs
+//! alone, so every task whose inputs do not depend on the swept values runs once and is restored into the other
+//! scenario folders from the cache; the remaining scenarios then run concurrently, each with a share of `--jobs`. A value
 //! containing a comma is written `\,`. `OUT/sweep.json` lists the scenarios with their status and task counts; `OUT/sweep.csv` and `OUT/sweep.html`
 //! compare the scenarios' `summary.json` figures (ring mismatch, peak and 95th-percentile stress, coaptation area).
 //! Exit code: 130 if interrupted, else 1 if a scenario was invalid, else 2 if a task failed, else 0.
@@ -12,7 +13,7 @@ use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 
 use msml_core::cache::write_atomic;
-use msml_core::exec::{run_plan, RunOptions, EXIT_CANCELLED, EXIT_TASK_FAILED};
+use msml_core::exec::{run_plan, QuietObserver, RunOptions, EXIT_CANCELLED, EXIT_TASK_FAILED};
 use msml_core::manifest::TaskStatus;
 
 use crate::run::{checked_plan, install_ctrlc, parse_sets, print_dry_run};
@@ -49,6 +50,13 @@ pub struct SweepArgs {
     /// Cache folder shared by the scenarios (default `OUT/.msml-cache`).
     #[arg(long, value_name = "DIR")]
     pub cache_dir: Option<PathBuf>,
+}
+
+/// What one scenario gave.
+struct Outcome {
+    code: i32,
+    json: serde_json::Value,
+    finished: bool,
 }
 
 /// Split a value list on commas, `\,` being a literal comma.
@@ -127,60 +135,96 @@ pub fn main(args: SweepArgs) -> i32 {
         install_ctrlc(base.cancel.clone());
     }
 
-    let mut worst = 0;
-    let mut summary = Vec::new();
-    let mut finished: Vec<(String, Vec<(String, String)>)> = Vec::new();
     println!("msml sweep: {} scenarios, cache {}", runs.len(), cache_dir.display());
-    for sets in &runs {
+    // The first scenario runs alone and fills the shared cache with every task that does not depend on the swept
+    // values; the others then run concurrently (each with a share of the cores) and only compute what differs.
+    let one = |sets: &Vec<(String, String)>, jobs: usize, live: bool| -> Outcome {
         let name = scenario_dir_name(sets);
         let set_map: serde_json::Map<String, serde_json::Value> =
             sets.iter().map(|(k, v)| (k.clone(), serde_json::Value::from(v.clone()))).collect();
         if base.cancel.load(Ordering::SeqCst) {
-            summary.push(serde_json::json!({ "scenario": name, "status": "cancelled" }));
-            continue;
+            return Outcome {
+                code: EXIT_CANCELLED,
+                json: serde_json::json!({ "scenario": name, "status": "cancelled" }),
+                finished: false,
+            };
         }
         let mut opts = base.clone();
         opts.out_dir = root.join(&name);
-        println!("== scenario {name}");
+        opts.jobs = jobs.max(1);
+        let invalid = || serde_json::json!({ "scenario": name, "sets": set_map, "status": "invalid" });
         let plan = match checked_plan(&args.file, &args.alphabet, sets.clone(), args.exporter.clone(), args.strict) {
             Ok(p) => p,
-            Err(_) => {
-                worst = worst.max(1);
-                summary.push(serde_json::json!({ "scenario": name, "sets": set_map, "status": "invalid" }));
-                continue;
-            }
+            Err(_) => return Outcome { code: 1, json: invalid(), finished: false },
         };
         if args.dry_run {
+            println!("== scenario {name}");
             print_dry_run(&plan, &opts);
-            continue;
+            return Outcome { code: 0, json: invalid(), finished: false };
         }
-        let observer = crate::run::Progress::new(&plan);
-        let report = match run_plan(&plan, &opts, &observer) {
+        let result = if live {
+            println!("== scenario {name}");
+            let observer = crate::run::Progress::new(&plan);
+            let r = run_plan(&plan, &opts, &observer);
+            observer.clear();
+            r
+        } else {
+            run_plan(&plan, &opts, &QuietObserver)
+        };
+        let report = match result {
             Ok(r) => r,
             Err(e) => {
-                observer.clear();
-                eprintln!("msml sweep: {e}");
-                worst = worst.max(1);
-                summary.push(serde_json::json!({ "scenario": name, "sets": set_map, "status": "invalid" }));
-                continue;
+                eprintln!("msml sweep: scenario {name}: {e}");
+                return Outcome { code: 1, json: invalid(), finished: false };
             }
         };
-        observer.clear();
+        if !live {
+            println!("== scenario {name}");
+        }
         crate::run::print_summary(&report);
         crate::summary::finish(&report);
-        finished.push((name.clone(), sets.clone()));
-        let code = report.exit_code();
-        worst = if code == EXIT_CANCELLED || worst == EXIT_CANCELLED { EXIT_CANCELLED } else { worst.max(code) };
-        summary.push(serde_json::json!({
-            "scenario": name,
-            "sets": set_map,
-            "out_dir": opts.out_dir,
-            "status": report.manifest.status,
-            "ran": report.count(TaskStatus::Ran),
-            "cached": report.count(TaskStatus::Cached),
-            "failed": report.count(TaskStatus::Failed),
-            "skipped": report.count(TaskStatus::Skipped),
-        }));
+        Outcome {
+            code: report.exit_code(),
+            json: serde_json::json!({
+                "scenario": name,
+                "sets": set_map,
+                "out_dir": opts.out_dir,
+                "status": report.manifest.status,
+                "ran": report.count(TaskStatus::Ran),
+                "cached": report.count(TaskStatus::Cached),
+                "failed": report.count(TaskStatus::Failed),
+                "skipped": report.count(TaskStatus::Skipped),
+            }),
+            finished: true,
+        }
+    };
+    let mut outcomes: Vec<Outcome> = Vec::with_capacity(runs.len());
+    if let Some(first) = runs.first() {
+        outcomes.push(one(first, base.jobs, true));
+    }
+    let rest = &runs[runs.len().min(1)..];
+    if args.dry_run || rest.len() <= 1 {
+        outcomes.extend(rest.iter().map(|s| one(s, base.jobs, true)));
+    } else {
+        let jobs = (base.jobs / rest.len()).max(1);
+        let one = &one;
+        let parallel: Vec<Outcome> = std::thread::scope(|scope| {
+            let handles: Vec<_> = rest.iter().map(|s| scope.spawn(move || one(s, jobs, false))).collect();
+            handles.into_iter().map(|h| h.join().expect("scenario thread")).collect()
+        });
+        outcomes.extend(parallel);
+    }
+    let mut worst = 0;
+    let mut summary = Vec::new();
+    let mut finished: Vec<(String, Vec<(String, String)>)> = Vec::new();
+    for (sets, o) in runs.iter().zip(outcomes) {
+        worst = if o.code == EXIT_CANCELLED || worst == EXIT_CANCELLED { EXIT_CANCELLED } else { worst.max(o.code) };
+        if o.finished {
+            finished.push((scenario_dir_name(sets), sets.clone()));
+        }
+        if !args.dry_run {
+            summary.push(o.json);
+        }
     }
     if !args.dry_run {
         let doc = serde_json::json!({ "file": args.file, "cache_dir": cache_dir, "scenarios": summary });

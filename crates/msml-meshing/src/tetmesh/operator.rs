@@ -15,7 +15,14 @@ fn domain(e: MeshingError) -> OperatorError {
         MeshingError::InvalidParameter { name, value, reason } => {
             OperatorError::param(name, format!("{}: {value} {reason}", "E401"))
         }
-        other => OperatorError::domain(other.code(), other.to_string()),
+        other => {
+            // The error's text starts with its code; `Domain` prints the code itself.
+            let code = other.code();
+            let text = other.to_string();
+            let message =
+                text.strip_prefix(code).map(|t| t.trim_start_matches(':').trim_start()).unwrap_or(&text).to_string();
+            OperatorError::domain(code, message)
+        }
     }
 }
 
