@@ -165,7 +165,21 @@ pub fn resolve_portable(path: &str, out_dir: &Path) -> PathBuf {
 pub fn canonical_value(v: &Value, out_dir: &Path, memo: &DigestMemo) -> io::Result<serde_json::Value> {
     let file = |p: &Path| -> io::Result<serde_json::Value> {
         let d = memo.digest(p).map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", p.display())))?;
-        Ok(serde_json::json!({ "type": "File", "path": portable_path(p, out_dir), "blake3": d }))
+        let mut v = serde_json::json!({ "type": "File", "path": portable_path(p, out_dir), "blake3": d });
+        if p.extension().is_some_and(|e| e == "pvd") {
+            // A series index lists its step files by name only: their contents (and the `.series.json` sidecar
+            // next to it) are part of the value, or two runs with different results would share a key.
+            let mut members = Vec::new();
+            let listed = crate::stream::read_pvd(p).map_err(|e| io::Error::other(e.to_string()))?;
+            let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let sidecar = p.with_file_name(format!("{stem}.series.json"));
+            for f in listed.iter().map(|(_, f)| f.clone()).chain(sidecar.exists().then_some(sidecar)) {
+                let d = memo.digest(&f).map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", f.display())))?;
+                members.push(serde_json::json!([portable_path(&f, out_dir), d]));
+            }
+            v["members"] = serde_json::Value::Array(members);
+        }
+        Ok(v)
     };
     Ok(match v {
         Value::File(p) => file(p)?,
@@ -387,6 +401,26 @@ impl CacheStore {
 #[cfg(test)]
 mod lexical_tests {
     use super::*;
+
+    #[test]
+    fn a_series_index_is_keyed_by_its_step_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let pvd = dir.path().join("s.pvd");
+        std::fs::write(
+            &pvd,
+            "<VTKFile type=\"Collection\"><Collection><DataSet timestep=\"0\" file=\"a.vtu\"/></Collection></VTKFile>",
+        )
+        .unwrap();
+        std::fs::write(dir.path().join("a.vtu"), "first").unwrap();
+        let memo = DigestMemo::default();
+        let v = Value::File(pvd.clone());
+        let k1 = canonical_value(&v, dir.path(), &memo).unwrap();
+        // Same index text, different step content: a different value.
+        std::fs::write(dir.path().join("a.vtu"), "second!").unwrap();
+        let k2 = canonical_value(&v, dir.path(), &memo).unwrap();
+        assert_ne!(k1, k2);
+        assert_eq!(k1["blake3"], k2["blake3"]);
+    }
 
     #[test]
     fn one_file_one_identity() {
