@@ -256,4 +256,22 @@ fn original_pipeline_file_runs_unchanged_then_our_p0067_scene_solves() {
     assert!((get(&summary, &["annulus", "before", "perimeter_mm"]) - 135.2).abs() < 1.4);
     assert!(get(&summary, &["annulus", "after", "perimeter_mm"]) < 115.0);
     assert_eq!(summary["steps"].as_array().unwrap().len(), 5, "outputs at ts = 0, 5, 10, 15, 20");
+
+    // A rerun executes nothing and reproduces every figure.
+    let o = msml(
+        dir.path(),
+        &[
+            "run",
+            scene.to_str().unwrap(),
+            "-o",
+            out2.to_str().unwrap(),
+            "--cache-dir",
+            cache.to_str().unwrap(),
+            "--set",
+            "n_steps=20",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(manifest(&out2).tasks.iter().all(|t| t.status == TaskStatus::Cached));
+    assert_eq!(deterministic_part(json(&out2.join("summary.json"))), deterministic_part(summary));
 }
