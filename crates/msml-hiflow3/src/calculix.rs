@@ -158,27 +158,10 @@ pub fn read_dat_displacements(text: &str) -> Result<BTreeMap<usize, [f64; 3]>, S
 #[derive(Default)]
 pub struct CalculixExporter;
 
-/// What the `calculix` exporter supports.
+/// What the `calculix` exporter supports: the same scene vocabulary as `hiflow3`, because it writes the same
+/// mechanical problem (see [`crate::exporter::hiflow3_features`]).
 pub fn calculix_features() -> FeatureSet {
-    FeatureSet {
-        element_tags: &[
-            "linearElasticMaterial",
-            "mass",
-            "materialID",
-            "fixedConstraint",
-            "displacementConstraint",
-            "displacedPointsConstraint",
-            "pointwiseForceConstraint",
-            "surfacePressure",
-            "mvGeometryConstraint",
-            "displacement",
-        ],
-        linear_solvers: &["iterativeCG", "direct"],
-        preconditioners: &["NOPRECOND", "JACOBI", "SGAUSS_SEIDEL"],
-        processing_units: &["CPU"],
-        time_integrations: &["Newmark"],
-        structural: &["sets_nodes", "sets_elements", "sets_surfaces"],
-    }
+    crate::exporter::hiflow3_features()
 }
 
 msml_core::inventory::submit! {
