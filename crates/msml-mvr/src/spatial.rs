@@ -2,7 +2,7 @@
 //! bounding-volume hierarchy over triangles (closest point on a surface). Ties are broken by the lower index, so
 //! results never depend on build or thread order.
 
-use msml_geom::{P3, V3};
+use msml_geom::P3;
 
 /// A k-d tree over a point set, answering nearest-point queries.
 #[derive(Debug, Clone)]
@@ -275,61 +275,8 @@ impl TriangleLocator {
     }
 }
 
-/// Closest point on triangle (a, b, c) to p (Ericson, Real-Time Collision Detection §5.1.5) with barycentrics.
-pub fn closest_on_triangle(p: &P3, a: &P3, b: &P3, c: &P3) -> (P3, [f64; 3]) {
-    let ab: V3 = b - a;
-    let ac: V3 = c - a;
-    let ap: V3 = p - a;
-    let d1 = ab.dot(&ap);
-    let d2 = ac.dot(&ap);
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return (*a, [1.0, 0.0, 0.0]);
-    }
-    let bp = p - b;
-    let d3 = ab.dot(&bp);
-    let d4 = ac.dot(&bp);
-    if d3 >= 0.0 && d4 <= d3 {
-        return (*b, [0.0, 1.0, 0.0]);
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        let v = d1 / (d1 - d3);
-        return (a + ab * v, [1.0 - v, v, 0.0]);
-    }
-    let cp = p - c;
-    let d5 = ab.dot(&cp);
-    let d6 = ac.dot(&cp);
-    if d6 >= 0.0 && d5 <= d6 {
-        return (*c, [0.0, 0.0, 1.0]);
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        let w = d2 / (d2 - d6);
-        return (a + ac * w, [1.0 - w, 0.0, w]);
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return (b + (c - b) * w, [0.0, 1.0 - w, w]);
-    }
-    let denom = va + vb + vc;
-    if denom.abs() < f64::MIN_POSITIVE {
-        // Degenerate (zero-area) triangle: fall back to its vertices.
-        let da = (p - a).norm_squared();
-        let db = (p - b).norm_squared();
-        let dc = (p - c).norm_squared();
-        return if da <= db && da <= dc {
-            (*a, [1.0, 0.0, 0.0])
-        } else if db <= dc {
-            (*b, [0.0, 1.0, 0.0])
-        } else {
-            (*c, [0.0, 0.0, 1.0])
-        };
-    }
-    let v = vb / denom;
-    let w = vc / denom;
-    (a + ab * v + ac * w, [1.0 - v - w, v, w])
-}
+/// Closest point on triangle (a, b, c) to p with barycentrics: msml-geom's exact point–triangle routine.
+pub use msml_geom::query::closest_point_on_triangle as closest_on_triangle;
 
 #[cfg(test)]
 mod tests {
