@@ -69,7 +69,8 @@ pub struct MeshingParams {
     pub cell_size: f64,
     /// Smallest dihedral angle the sliver removal aims for, degrees (default 6, so that 5 holds with margin).
     pub sliver_angle: f64,
-    /// Maximum number of perturb-and-retriangulate rounds of the sliver removal.
+    /// Maximum number of perturb-and-retriangulate rounds of the manifold repair (it stops at the first round
+    /// whose boundary is a closed 2-manifold).
     pub sliver_rounds: u32,
     /// Check the input for self-intersections (linear-time, but it is the most expensive validation).
     pub check_self_intersections: bool,
@@ -79,7 +80,7 @@ pub struct MeshingParams {
     pub odt: bool,
     /// See `odt`.
     pub lloyd: bool,
-    /// CGAL's `pertube` and `exude` (accepted; sliver removal is always on).
+    /// CGAL's `pertube` and `exude` (accepted; sliver removal by flips and vertex relocation is always on).
     pub perturb: bool,
     /// See `perturb`.
     pub exude: bool,
@@ -258,6 +259,14 @@ const SPACING_PER_FACET_SIZE: f64 = 1.0;
 /// Interior lattice edge per unit of `cellSize`.
 const LATTICE_PER_CELL_SIZE: f64 = 1.5;
 
+/// How far a boundary vertex may leave the input surface during sliver relocation, per unit of
+/// `facetDistance` (on P0067 the largest move needed was 0.02 mm at facetDistance 0.3).
+const RELOCATION_OFFSET_PER_FACET_DISTANCE: f64 = 0.1;
+/// Passes of the relocation (each visits every remaining sliver once).
+const RELOCATION_PASSES: usize = 8;
+/// Flip-then-relocate rounds (a flip can unlock a relocation and vice versa).
+const RELOCATION_ROUNDS: usize = 3;
+
 /// Stage timing on stderr when `MSML_TETMESH_TRACE` is set (development aid; never affects results).
 fn trace(t0: &std::time::Instant, what: std::fmt::Arguments<'_>) {
     if std::env::var_os("MSML_TETMESH_TRACE").is_some() {
@@ -305,10 +314,10 @@ pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetM
     let cand_grid = PointGrid::new(&cand.pts, spacing);
 
     let dist_to_input = |p: &[f64; 3]| locator.closest_point(&P3::new(p[0], p[1], p[2])).dist2.sqrt();
-    // Local stochastic search: every round moves one vertex of each sliver (and every non-manifold vertex) of
-    // the last attempt — a hash-chosen vertex and target per round — re-triangulates, and keeps a move only where
-    // the new triangulation has no sliver or non-manifold vertex near it; other moves are reverted. The best
-    // evaluated attempt is the result.
+    // Local stochastic search for a manifold boundary: every round moves each non-manifold vertex of the last
+    // attempt — a hash-chosen target per round — re-triangulates, and keeps a move only where the new
+    // triangulation has no non-manifold vertex near it; other moves are reverted. The first manifold attempt
+    // ends the search (else the best evaluated one is used and reported).
     let mut state = (samples0.clone(), lattice.clone());
     let mut best: Option<Attempt> = None;
     let mut problems: Vec<u32> = Vec::new();
@@ -360,7 +369,7 @@ pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetM
         }
         let mut pts: Vec<[f64; 3]> = next.0.iter().map(|&i| cand.pts[i as usize]).collect();
         pts.extend_from_slice(&next.1);
-        let (sliver_tets, attempt) = build_attempt(&pts, &inside, &dist_to_input, params.sliver_angle, &t0);
+        let attempt = build_attempt(&pts, &inside, &dist_to_input, params.sliver_angle, &t0);
         trace(
             &t0,
             format_args!(
@@ -372,24 +381,10 @@ pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetM
                 moves.len()
             ),
         );
-        // Problem vertices of this attempt: one per sliver (hash-chosen) and every non-manifold vertex.
-        let mut new_problems: Vec<u32> = attempt.bad_vertices.clone();
-        let mut flagged = vec![false; pts.len()];
-        for &v in &new_problems {
-            flagged[v as usize] = true;
-        }
+        // Problem vertices of this attempt: the non-manifold ones (slivers are left to the relocation below,
+        // which needs no re-triangulation).
+        let new_problems: Vec<u32> = attempt.bad_vertices.clone();
         let mut near = PointGrid::empty(1.5 * spacing);
-        for tet in &sliver_tets {
-            for &v in tet {
-                near.insert(&pts[v as usize], v);
-            }
-            if tet.iter().any(|&v| flagged[v as usize]) {
-                continue;
-            }
-            let v = *tet.iter().min_by_key(|&&v| (sampling_rank(v, round), v)).expect("four vertices");
-            flagged[v as usize] = true;
-            new_problems.push(v);
-        }
         for &v in &attempt.bad_vertices {
             near.insert(&pts[v as usize], v);
         }
@@ -403,7 +398,7 @@ pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetM
                     || (ka == kb && attempt.min_dihedral == b.min_dihedral && attempt.slivers < b.slivers)
             }
         };
-        let done = attempt.bad_vertices.is_empty() && attempt.slivers == 0;
+        let done = attempt.bad_vertices.is_empty();
         // Revert the moves that left a problem within 1.5 spacings.
         for &v in &moves {
             let mut dirty = false;
@@ -421,7 +416,6 @@ pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetM
         if better {
             best = Some(attempt);
         }
-        new_problems.sort_unstable();
         let mut is_problem = vec![false; persistent.len()];
         for &v in &new_problems {
             is_problem[v as usize] = true;
@@ -436,9 +430,31 @@ pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetM
         }
     }
     let mut best = best.expect("at least one round");
-    // Flip away the slivers the search left (the kept region, hence boundary and fidelity, is unchanged).
-    let flips = super::complex::flip_slivers(&best.pts, &mut best.tets, params.sliver_angle, 8);
-    trace(&t0, format_args!("{flips} sliver flips"));
+    // Slivers: flip what flips can fix, then relocate the vertices of the rest (connectivity fixed, boundary
+    // vertices within `RELOCATION_OFFSET_PER_FACET_DISTANCE · facetDistance` of the input); alternate while
+    // that still helps.
+    let mut on_boundary = vec![false; best.pts.len()];
+    for f in boundary_faces(&best.tets) {
+        for v in f {
+            on_boundary[v as usize] = true;
+        }
+    }
+    for _ in 0..RELOCATION_ROUNDS {
+        let flips = super::complex::flip_slivers(&best.pts, &mut best.tets, params.sliver_angle, 8);
+        let relocation = super::relocate::relocate_sliver_vertices(
+            &mut best.pts,
+            &best.tets,
+            &on_boundary,
+            &dist_to_input,
+            RELOCATION_OFFSET_PER_FACET_DISTANCE * params.facet_distance,
+            params.sliver_angle,
+            RELOCATION_PASSES,
+        );
+        trace(&t0, format_args!("{flips} sliver flips, relocation {relocation:?}"));
+        if relocation.slivers_left == 0 || flips + relocation.moves == 0 {
+            break;
+        }
+    }
     if best.tets.is_empty() {
         return Err(MeshingError::Failed(
             "no tetrahedron lies inside the surface (is it too small for facetSize?)".into(),
@@ -458,21 +474,14 @@ pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetM
     Ok((mesh, report))
 }
 
-/// Which sliver vertex to move: a hash rank, so the choice does not favour one side systematically.
-fn sampling_rank(v: u32, round: u32) -> u64 {
-    let mut z = ((v as u64) << 8 | round as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z ^ (z >> 31)
-}
-
-/// Triangulate, restrict, repair and peel one point set. Returns the remaining slivers and the attempt.
+/// Triangulate, restrict, repair, peel and flip one point set.
 fn build_attempt(
     pts: &[[f64; 3]],
     inside: &InsideOracle,
     dist_to_input: &(dyn Fn(&[f64; 3]) -> f64 + Sync),
     sliver_angle: f64,
     t0: &std::time::Instant,
-) -> (Vec<[u32; 4]>, Attempt) {
+) -> Attempt {
     let dt = Delaunay::build(pts);
     trace(t0, format_args!("  delaunay: {} tets", dt.tets.len()));
     let centroid = |t: &[u32; 4]| {
@@ -496,17 +505,39 @@ fn build_attempt(
     let bad = cx.repair_manifold(&score, 8);
     let mut tets: Vec<[u32; 4]> = cx.tets.iter().zip(&cx.kept).filter(|(_, k)| **k).map(|(t, _)| *t).collect();
     let flips = super::complex::flip_slivers(pts, &mut tets, sliver_angle, 4);
+    // The vertex-link test runs before the flips; check the final boundary combinatorially as well (every
+    // directed boundary edge once, its twin once) and count the ends of any offending edge as bad.
+    let mut bad = bad;
+    bad.extend(boundary_edge_defects(&tets));
+    bad.sort_unstable();
+    bad.dedup();
     let quality: Vec<f64> = tets
         .par_iter()
         .with_min_len(512)
         .map(|t| super::quality::min_dihedral_deg(&t.map(|v| pts[v as usize])))
         .collect();
-    let sliver_tets: Vec<[u32; 4]> =
-        tets.iter().zip(&quality).filter(|(_, &q)| q < sliver_angle).map(|(t, _)| *t).collect();
+    let slivers = quality.iter().filter(|&&q| q < sliver_angle).count();
     let min_dihedral = quality.iter().copied().fold(f64::INFINITY, f64::min);
     trace(t0, format_args!("  {flips} flips"));
-    let slivers = sliver_tets.clone();
-    (sliver_tets, Attempt { pts: pts.to_vec(), tets, bad_vertices: bad, slivers: slivers.len(), min_dihedral })
+    Attempt { pts: pts.to_vec(), tets, bad_vertices: bad, slivers, min_dihedral }
+}
+
+/// Vertices of boundary edges that are not used exactly once in each direction (sorted, deduplicated).
+fn boundary_edge_defects(tets: &[[u32; 4]]) -> Vec<u32> {
+    let faces = boundary_faces(tets);
+    let mut half: Vec<(u32, u32)> = faces.iter().flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])]).collect();
+    half.par_sort_unstable();
+    let mut out = Vec::new();
+    for (i, &(a, b)) in half.iter().enumerate() {
+        let dup = (i > 0 && half[i - 1] == (a, b)) || half.get(i + 1) == Some(&(a, b));
+        if dup || half.binary_search(&(b, a)).is_err() {
+            out.push(a);
+            out.push(b);
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
 }
 
 /// Compact the kept tets into a [`TetMesh`] and measure it.

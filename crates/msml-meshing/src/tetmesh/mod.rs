@@ -57,6 +57,7 @@ pub mod mesher;
 pub mod operator;
 pub mod predicates;
 pub mod quality;
+pub mod relocate;
 pub mod sampling;
 pub mod surface;
 
