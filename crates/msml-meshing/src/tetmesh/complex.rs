@@ -344,6 +344,15 @@ pub fn flip_slivers(pts: &[[f64; 3]], tets: &mut Vec<[u32; 4]>, min_deg: f64, pa
                     if ring.len() != 3 || !crosses(e[0], e[1], ring[0], ring[1], ring[2]) {
                         continue;
                     }
+                    // The *segment* must cross the ring's triangle, not only its line: with both ends on one
+                    // side the two new tets would overlap (and `positive` would hide it by reorienting them).
+                    let (o0, o1) = (
+                        orient3d(p(ring[0]), p(ring[1]), p(ring[2]), p(e[0])),
+                        orient3d(p(ring[0]), p(ring[1]), p(ring[2]), p(e[1])),
+                    );
+                    if !((o0 > 0.0 && o1 < 0.0) || (o0 < 0.0 && o1 > 0.0)) {
+                        continue;
+                    }
                     let new: Option<Vec<[u32; 4]>> =
                         [[ring[0], ring[1], ring[2], e[0]], [ring[0], ring[1], ring[2], e[1]]]
                             .into_iter()
@@ -400,4 +409,48 @@ pub fn flip_slivers(pts: &[[f64; 3]], tets: &mut Vec<[u32; 4]>, min_deg: f64, pa
         *tets = next;
     }
     total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tetmesh::mesher::folded_faces;
+    use crate::tetmesh::quality::tet_volume;
+
+    fn positive(pts: &[[f64; 3]], t: [u32; 4]) -> [u32; 4] {
+        if tet_volume(&t.map(|v| pts[v as usize])) < 0.0 {
+            [t[1], t[0], t[2], t[3]]
+        } else {
+            t
+        }
+    }
+
+    /// Three tets around an edge whose *line* crosses the ring triangle but whose segment lies on one side of
+    /// it (a "tent"): the 3-2 flip would put two overlapping tets there and must be refused.
+    #[test]
+    fn refuses_a_3_2_flip_when_the_edge_does_not_pierce_the_ring() {
+        let pts = vec![[1.0, 0.0, 0.0], [-0.5, 0.866, 0.0], [-0.5, -0.866, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 2.0]];
+        let mut tets: Vec<[u32; 4]> = (0..3).map(|i| positive(&pts, [3, 4, i, (i + 1) % 3])).collect();
+        let volume = |tets: &[[u32; 4]]| tets.iter().map(|t| tet_volume(&t.map(|v| pts[v as usize]))).sum::<f64>();
+        let v0 = volume(&tets);
+        assert_eq!(folded_faces(&tets), 0);
+        // A threshold above every angle makes all three tets "slivers", so only validity can stop the flip.
+        flip_slivers(&pts, &mut tets, 89.0, 2);
+        assert_eq!(folded_faces(&tets), 0, "{tets:?}");
+        assert!((volume(&tets) - v0).abs() < 1e-12);
+    }
+
+    /// The same ring pierced by the edge (a tall bipyramid, worst angle 39° → 63° after the flip): the 3-2 flip
+    /// is valid and keeps the volume.
+    #[test]
+    fn flips_3_2_in_a_bipyramid() {
+        let pts = vec![[1.0, 0.0, 0.0], [-0.5, 0.866, 0.0], [-0.5, -0.866, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
+        let mut tets: Vec<[u32; 4]> = (0..3).map(|i| positive(&pts, [3, 4, i, (i + 1) % 3])).collect();
+        let volume = |tets: &[[u32; 4]]| tets.iter().map(|t| tet_volume(&t.map(|v| pts[v as usize]))).sum::<f64>();
+        let v0 = volume(&tets);
+        assert_eq!(flip_slivers(&pts, &mut tets, 45.0, 2), 1);
+        assert_eq!(tets.len(), 2);
+        assert_eq!(folded_faces(&tets), 0);
+        assert!((volume(&tets) - v0).abs() < 1e-12);
+    }
 }

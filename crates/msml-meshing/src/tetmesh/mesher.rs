@@ -430,6 +430,7 @@ pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetM
         }
     }
     let mut best = best.expect("at least one round");
+    trace(&t0, format_args!("folded faces before sliver removal {}", folded_faces(&best.tets)));
     // Slivers: flip what flips can fix, then relocate the vertices of the rest (connectivity fixed, boundary
     // vertices within `RELOCATION_OFFSET_PER_FACET_DISTANCE · facetDistance` of the input); alternate while
     // that still helps.
@@ -450,7 +451,10 @@ pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetM
             params.sliver_angle,
             RELOCATION_PASSES,
         );
-        trace(&t0, format_args!("{flips} sliver flips, relocation {relocation:?}"));
+        trace(
+            &t0,
+            format_args!("{flips} sliver flips, relocation {relocation:?}, folded faces {}", folded_faces(&best.tets)),
+        );
         if relocation.slivers_left == 0 || flips + relocation.moves == 0 {
             break;
         }
@@ -459,6 +463,10 @@ pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetM
         return Err(MeshingError::Failed(
             "no tetrahedron lies inside the surface (is it too small for facetSize?)".into(),
         ));
+    }
+    let folded = folded_faces(&best.tets);
+    if folded > 0 {
+        return Err(MeshingError::Failed(format!("{folded} faces are shared by overlapping tets (internal error)")));
     }
     let (mesh, mut report) = finish(&best, &input, &locator, params.sliver_angle)?;
     trace(&t0, format_args!("measured"));
@@ -484,6 +492,9 @@ fn build_attempt(
 ) -> Attempt {
     let dt = Delaunay::build(pts);
     trace(t0, format_args!("  delaunay: {} tets", dt.tets.len()));
+    if std::env::var_os("MSML_TETMESH_TRACE").is_some() {
+        trace(t0, format_args!("  delaunay folded faces {}", folded_faces(&dt.tets)));
+    }
     let centroid = |t: &[u32; 4]| {
         let mut c = [0.0; 3];
         for &v in t {
@@ -504,7 +515,11 @@ fn build_attempt(
     trace(t0, format_args!("  peeled"));
     let bad = cx.repair_manifold(&score, 8);
     let mut tets: Vec<[u32; 4]> = cx.tets.iter().zip(&cx.kept).filter(|(_, k)| **k).map(|(t, _)| *t).collect();
+    let folded_before = if std::env::var_os("MSML_TETMESH_TRACE").is_some() { folded_faces(&tets) } else { 0 };
     let flips = super::complex::flip_slivers(pts, &mut tets, sliver_angle, 4);
+    if std::env::var_os("MSML_TETMESH_TRACE").is_some() {
+        trace(t0, format_args!("  folded faces before flips {folded_before}, after {}", folded_faces(&tets)));
+    }
     // The vertex-link test runs before the flips; check the final boundary combinatorially as well (every
     // directed boundary edge once, its twin once) and count the ends of any offending edge as bad.
     let mut bad = bad;
@@ -520,6 +535,22 @@ fn build_attempt(
     let min_dihedral = quality.iter().copied().fold(f64::INFINITY, f64::min);
     trace(t0, format_args!("  {flips} flips"));
     Attempt { pts: pts.to_vec(), tets, bad_vertices: bad, slivers, min_dihedral }
+}
+
+/// Faces shared by two tets that lie on the same side of it (the complex folds over itself there): every face of
+/// a conforming, embedded tet mesh appears at most once per orientation.
+pub fn folded_faces(tets: &[[u32; 4]]) -> usize {
+    let mut oriented: Vec<[u32; 3]> = Vec::with_capacity(4 * tets.len());
+    for t in tets {
+        for f in FACES {
+            let o = [t[f[0]], t[f[1]], t[f[2]]];
+            // Canonical rotation (smallest index first) keeps the orientation.
+            let r = (0..3).min_by_key(|&k| o[k]).expect("three");
+            oriented.push([o[r], o[(r + 1) % 3], o[(r + 2) % 3]]);
+        }
+    }
+    oriented.par_sort_unstable();
+    oriented.windows(2).filter(|w| w[0] == w[1]).count()
 }
 
 /// Vertices of boundary edges that are not used exactly once in each direction (sorted, deduplicated).
