@@ -46,7 +46,7 @@
             <meta key="doc">Accepted for compatibility (global optimisers are not implemented).</meta>
         </arg>
         <arg name="pertube" physical="bool" optional="true" default="false">
-            <meta key="doc">Accepted for compatibility; sliver removal by vertex perturbation is always on.</meta>
+            <meta key="doc">Accepted for compatibility; sliver removal (flips and vertex relocation) is always on.</meta>
         </arg>
         <arg name="exude" physical="bool" optional="true" default="false">
             <meta key="doc">Accepted for compatibility; sliver removal is always on.</meta>

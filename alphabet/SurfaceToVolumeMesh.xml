@@ -27,7 +27,7 @@
             <meta key="doc">Chord-error bound in mm (default: targetEdgeLength / 2).</meta>
         </arg>
         <arg name="minDihedralAngle" physical="float" optional="true" default="6">
-            <meta key="doc">Sliver threshold in degrees, [0, 30): slivers below it are peeled or perturbed away.</meta>
+            <meta key="doc">Sliver threshold in degrees, [0, 30): slivers below it are peeled, flipped or removed by vertex relocation.</meta>
         </arg>
         <arg name="checkSelfIntersections" physical="bool" optional="true" default="true">
             <meta key="doc">Reject self-intersecting input (linear-time check).</meta>

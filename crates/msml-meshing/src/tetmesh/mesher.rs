@@ -264,6 +264,8 @@ const LATTICE_PER_CELL_SIZE: f64 = 1.5;
 const RELOCATION_OFFSET_PER_FACET_DISTANCE: f64 = 0.1;
 /// Passes of the relocation (each visits every remaining sliver once).
 const RELOCATION_PASSES: usize = 8;
+/// From this round on, a surface sample that stayed non-manifold for three rounds is dropped instead of moved.
+const LATE_ROUND: u32 = 6;
 /// Flip-then-relocate rounds (a flip can unlock a relocation and vice versa).
 const RELOCATION_ROUNDS: usize = 3;
 
@@ -336,7 +338,7 @@ pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetM
         rounds = round;
         let mut next = state.clone();
         let mut moves: Vec<u32> = Vec::new();
-        let late = round > params.sliver_rounds / 2;
+        let late = round > LATE_ROUND.min(params.sliver_rounds / 2);
         for &v in &problems {
             if v < ns {
                 // Late rounds drop stubborn surface samples (made a duplicate of their nearest sample, which the

@@ -21,16 +21,23 @@
 //!    vertical ray with symbolic perturbation, [`surface::InsideOracle`]).
 //! 6. **Manifold repair**: at every vertex whose boundary link is not one cycle, add or remove the most
 //!    ambiguous adjacent tet (centroid closest to the input) while that reduces the number of bad vertices.
-//! 7. **Sliver removal**: peel boundary slivers (smallest dihedral below the threshold) while the boundary
-//!    stays manifold; slivers that cannot be peeled are destroyed by moving one of their vertices — surface
-//!    samples jump to another candidate on the input (so vertices always stay on the input surface), interior
-//!    points jitter — and re-triangulating (a local search: a move is kept only where no problem remains near
-//!    it). Every round also applies 2-3 / 3-2 flips inside the kept set, which change neither the boundary nor
-//!    the volume. The round with the best quality (no non-manifold vertex, largest smallest dihedral) is kept.
+//! 7. **Manifold search**: slivers aside, a restricted Delaunay of a noisy shell can pinch at a few vertices.
+//!    Those vertices are moved — surface samples jump to another candidate on the input, interior points
+//!    jitter — and the point set is re-triangulated (a local search: a move is kept only where no non-manifold
+//!    vertex remains near it), until the boundary is a closed 2-manifold (typically 4–20 rounds). Every
+//!    attempt's boundary is also checked combinatorially (each directed edge once, its twin once).
+//! 8. **Sliver removal** on the fixed boundary: 2-3 / 3-2 flips inside the kept set (the union, hence boundary
+//!    and volume, is unchanged; a 3-2 flip requires the edge *segment* to pierce its ring, else the two new tets
+//!    would overlap), then **vertex relocation** ([`relocate`]): each vertex of a remaining sliver moves by a
+//!    derivative-free pattern search to where the worst dihedral angle of its star is largest, keeping every
+//!    star tet positive; boundary vertices stay within `0.1·facetDistance` of the input. Flips and relocation
+//!    alternate while they help. Before output the mesh is checked for folds (a face shared by two tets on the
+//!    same side of it) — an internal error, never written.
 //!
-//! Every boundary vertex lies on the input surface, so the boundary is the input's piecewise-linear
-//! interpolant at the sample spacing: the Hausdorff distance is the chord error (≤ `facetDistance` by the
-//! curvature rule) plus the sampling of sharp rims.
+//! Every boundary vertex lies on the input surface (or within `0.1·facetDistance` of it after relocation), so
+//! the boundary is the input's piecewise-linear interpolant at the sample spacing: the Hausdorff distance is the
+//! chord error (≤ `facetDistance` by the curvature rule) plus the sampling of sharp rims plus the relocation
+//! offset.
 //!
 //! Determinism: every "random" choice is a hash of an index; parallel loops are order-preserving maps; no hash
 //! map order reaches an output. The result is byte-identical for any thread count.
@@ -48,8 +55,12 @@
 //! * `cellSize` — interior lattice edge `1.5·cellSize` (circumradius of its tets ≈ 0.84·cellSize). Must be > 0.
 //! * `cellRadiusEdgeRatio` — validated `≥ 2` (CGAL's termination guarantee for Delaunay refinement) and
 //!   reported; the construction (well-spaced points) keeps the ratio low without refinement.
-//! * `preserveFeatures`, `odt`, `lloyd`, `pertube`, `exude` — accepted for compatibility; sliver removal is
-//!   always on, global optimisers are not implemented (see [`MeshingParams`]).
+//! * `preserveFeatures`, `odt`, `lloyd`, `pertube`, `exude` — accepted for compatibility; sliver removal
+//!   (flips + relocation) is always on, global optimisers are not implemented (see [`MeshingParams`]).
+//!
+//! Not enforced (reported only): `facetAngle` and `cellRadiusEdgeRatio`. On the P0067 marching-cubes shell
+//! 5.7% of the boundary facets have an angle below 20° and 2.8% of the tets a radius–edge ratio above 3 —
+//! short edges where samples of the two sheets meet at the rims; an edge-collapse pass would be the fix.
 
 pub mod complex;
 pub mod delaunay;

@@ -270,12 +270,18 @@ pub fn perturbed_candidate(c: &Candidates, grid: &PointGrid, cand: u32, round: u
     let p = c.pts[cand as usize];
     let sp = c.spacing[cand as usize];
     let mut opts = Vec::new();
-    grid.for_each_near(&p, 0.4 * sp, |j| {
-        let d = norm(&sub(&c.pts[j as usize], &p));
-        if d >= 0.15 * sp && d <= 0.4 * sp && dot(&c.nrm[j as usize], &c.nrm[cand as usize]) > 0.5 {
-            opts.push(j);
+    // Near candidates on the same sheet first; at rims (normals turning) widen the ring and relax the normal test.
+    for (r, min_dot) in [(0.4, 0.5), (0.8, 0.0)] {
+        grid.for_each_near(&p, r * sp, |j| {
+            let d = norm(&sub(&c.pts[j as usize], &p));
+            if d >= 0.15 * sp && d <= r * sp && dot(&c.nrm[j as usize], &c.nrm[cand as usize]) > min_dot {
+                opts.push(j);
+            }
+        });
+        if !opts.is_empty() {
+            break;
         }
-    });
+    }
     if opts.is_empty() {
         return None;
     }
