@@ -67,6 +67,10 @@ fn cgal_operator_writes_legacy_vtk_with_materials() {
     assert!(find_operator("CGALMeshVolumeFromSurface").is_some());
     assert!(find_operator("SurfaceToVolumeMesh").is_some());
     assert!(q.contains("tets") && q.contains("dihedral"), "{q}");
+    assert!(
+        q.starts_with(&format!("mesher: msml-meshing {}", env!("CARGO_PKG_VERSION"))) && q.contains("facetAngle 20"),
+        "{q}"
+    );
 }
 
 #[test]

@@ -50,7 +50,18 @@ fn run_mesher(ctx: &mut TaskContext<'_>, params: &MeshingParams) -> Result<MeshQ
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "mesh".into());
     let side = ctx.side_file(&format!("{name}.quality.txt"))?;
-    std::fs::write(&side, format!("{report}\n")).map_err(|e| OperatorError::file(&side, e))?;
+    // The original did not record which mesher made a mesh (and CGAL's output varied run to run): say it.
+    let provenance = format!(
+        "mesher: msml-meshing {} (native restricted Delaunay + sliver relocation, deterministic); facetAngle {}, facetSize {}, facetDistance {}, cellRadiusEdgeRatio {}, cellSize {}, minDihedralAngle {}\n",
+        env!("CARGO_PKG_VERSION"),
+        params.facet_angle,
+        params.facet_size,
+        params.facet_distance,
+        params.cell_radius_edge_ratio,
+        params.cell_size,
+        params.sliver_angle
+    );
+    std::fs::write(&side, format!("{provenance}{report}\n")).map_err(|e| OperatorError::file(&side, e))?;
     ctx.progress(1.0);
     Ok(report)
 }
