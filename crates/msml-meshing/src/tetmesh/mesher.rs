@@ -266,6 +266,9 @@ const RELOCATION_OFFSET_PER_FACET_DISTANCE: f64 = 0.1;
 const RELOCATION_PASSES: usize = 8;
 /// From this round on, a surface sample that stayed non-manifold for three rounds is dropped instead of moved.
 const LATE_ROUND: u32 = 6;
+/// Passes of the facet-angle relocation (on P0067 at 0.4: 2,170 → 1,267 facets below 20° in 3 passes, 982 in 8
+/// at three times the cost; the rest are caps that need boundary edge flips).
+const FACET_RELOCATION_PASSES: usize = 3;
 /// Flip-then-relocate rounds (a flip can unlock a relocation and vice versa).
 const RELOCATION_ROUNDS: usize = 3;
 
@@ -466,6 +469,20 @@ pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetM
             "no tetrahedron lies inside the surface (is it too small for facetSize?)".into(),
         ));
     }
+    // Boundary facets below `facetAngle`: move their vertices (same offset bound) while no star's smallest
+    // dihedral angle drops below the sliver threshold.
+    let faces = boundary_faces(&best.tets);
+    let facets = super::relocate::relocate_for_facet_angles(
+        &mut best.pts,
+        &best.tets,
+        &faces,
+        &dist_to_input,
+        RELOCATION_OFFSET_PER_FACET_DISTANCE * params.facet_distance,
+        params.sliver_angle,
+        params.facet_angle,
+        FACET_RELOCATION_PASSES,
+    );
+    trace(&t0, format_args!("facet-angle relocation {facets:?}"));
     let folded = folded_faces(&best.tets);
     if folded > 0 {
         return Err(MeshingError::Failed(format!("{folded} faces are shared by overlapping tets (internal error)")));

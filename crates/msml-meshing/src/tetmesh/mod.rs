@@ -50,17 +50,19 @@
 //! # Parameters (CGAL names)
 //! * `facetSize` — target surface sample spacing (CGAL: Delaunay-ball radius). Must be > 0.
 //! * `facetDistance` — chord-error bound driving the curvature-adaptive spacing. Must be > 0.
-//! * `facetAngle` — validated in (0°, 30°] (CGAL's termination bound) and reported against the boundary's
-//!   smallest facet angle; Poisson-disk samples give well-shaped Delaunay facets without an explicit criterion.
+//! * `facetAngle` — validated in (0°, 30°] (CGAL's termination bound), target of the facet-angle relocation
+//!   (below) and reported against the boundary's smallest facet angle.
 //! * `cellSize` — interior lattice edge `1.5·cellSize` (circumradius of its tets ≈ 0.84·cellSize). Must be > 0.
 //! * `cellRadiusEdgeRatio` — validated `≥ 2` (CGAL's termination guarantee for Delaunay refinement) and
 //!   reported; the construction (well-spaced points) keeps the ratio low without refinement.
 //! * `preserveFeatures`, `odt`, `lloyd`, `pertube`, `exude` — accepted for compatibility; sliver removal
 //!   (flips + relocation) is always on, global optimisers are not implemented (see [`MeshingParams`]).
 //!
-//! Not enforced (reported only): `facetAngle` and `cellRadiusEdgeRatio`. On the P0067 marching-cubes shell
-//! 5.7% of the boundary facets have an angle below 20° and 2.8% of the tets a radius–edge ratio above 3 —
-//! short edges where samples of the two sheets meet at the rims; an edge-collapse pass would be the fix.
+//! `facetAngle` drives a last, best-effort relocation of the vertices of boundary facets with a smaller angle
+//! (same offset bound; no star's smallest dihedral angle may drop below the sliver threshold): on the P0067
+//! marching-cubes shell it takes the facets below 20° from 5.7% to 3.3%. The rest are flat "cap" triangles whose
+//! fix is a boundary edge flip, which on a nearly flat surface creates a flat tet — not done; the smallest facet
+//! angle is reported. `cellRadiusEdgeRatio` is reported only.
 
 pub mod complex;
 pub mod delaunay;

@@ -8,13 +8,14 @@
 //! same closed 2-manifold, every tet stays positive, and the Hausdorff distance grows by at most `max_offset`.
 
 use super::quality::{min_dihedral_deg, tet_volume};
+use super::surface::{dot, norm, sub};
 
 /// The pattern of search directions: the 26 neighbours of a cube centre, normalised.
-fn directions() -> Vec<[f64; 3]> {
+static DIRECTIONS: std::sync::LazyLock<Vec<[f64; 3]>> = std::sync::LazyLock::new(|| {
     let mut d = Vec::with_capacity(26);
-    for x in -1..=1 {
-        for y in -1..=1 {
-            for z in -1..=1 {
+    for x in -1i32..=1 {
+        for y in -1i32..=1 {
+            for z in -1i32..=1 {
                 if (x, y, z) != (0, 0, 0) {
                     let l = ((x * x + y * y + z * z) as f64).sqrt();
                     d.push([x as f64 / l, y as f64 / l, z as f64 / l]);
@@ -23,7 +24,7 @@ fn directions() -> Vec<[f64; 3]> {
         }
     }
     d
-}
+});
 
 /// What the relocation did.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -32,8 +33,48 @@ pub struct RelocationStats {
     pub moves: usize,
     /// Passes run.
     pub passes: usize,
-    /// Tets below the target that remain.
+    /// Elements below the target that remain (tets for slivers, boundary facets for facet angles).
     pub slivers_left: usize,
+}
+
+/// Vertex → incident tets (CSR).
+struct Stars {
+    start: Vec<usize>,
+    tets: Vec<u32>,
+}
+
+impl Stars {
+    fn new(n: usize, tets: &[[u32; 4]]) -> Stars {
+        let mut start = vec![0usize; n + 1];
+        for t in tets {
+            for &v in t {
+                start[v as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut star = vec![0u32; start[n]];
+        for (ti, t) in tets.iter().enumerate() {
+            for &v in t {
+                star[fill[v as usize]] = ti as u32;
+                fill[v as usize] += 1;
+            }
+        }
+        Stars { start, tets: star }
+    }
+
+    fn of(&self, v: u32) -> &[u32] {
+        &self.tets[self.start[v as usize]..self.start[v as usize + 1]]
+    }
+}
+
+/// Where a vertex may go and what it must keep.
+struct Constraint<'a> {
+    boundary: bool,
+    dist_to_input: &'a dyn Fn(&[f64; 3]) -> f64,
+    max_offset: f64,
 }
 
 /// Move vertices of tets whose smallest dihedral angle is below `target_deg` so that the smallest dihedral
@@ -50,25 +91,7 @@ pub fn relocate_sliver_vertices(
     target_deg: f64,
     max_passes: usize,
 ) -> RelocationStats {
-    let n = pts.len();
-    let mut start = vec![0usize; n + 1];
-    for t in tets {
-        for &v in t {
-            start[v as usize + 1] += 1;
-        }
-    }
-    for i in 0..n {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut star = vec![0u32; start[n]];
-    for (ti, t) in tets.iter().enumerate() {
-        for &v in t {
-            star[fill[v as usize]] = ti as u32;
-            fill[v as usize] += 1;
-        }
-    }
-    let dirs = directions();
+    let stars = Stars::new(pts.len(), tets);
     let q = |pts: &[[f64; 3]], t: u32| min_dihedral_deg(&tets[t as usize].map(|v| pts[v as usize]));
     let mut stats = RelocationStats::default();
     for _ in 0..max_passes {
@@ -87,9 +110,11 @@ pub fn relocate_sliver_vertices(
             let mut verts = tets[s as usize];
             verts.sort_unstable();
             for v in verts {
-                let st = &star[start[v as usize]..start[v as usize + 1]];
-                moved_this_pass +=
-                    relocate_one(pts, tets, st, v, on_boundary[v as usize], dist_to_input, max_offset, &dirs);
+                let star = stars.of(v);
+                let c = Constraint { boundary: on_boundary[v as usize], dist_to_input, max_offset };
+                moved_this_pass += pattern_search(pts, tets, star, v, &c, &|pts, x| {
+                    star_min_dihedral(pts, tets, star, v, x).map(|d| (d, 0.0))
+                });
             }
         }
         stats.moves += moved_this_pass;
@@ -101,62 +126,162 @@ pub fn relocate_sliver_vertices(
     stats
 }
 
-/// Pattern search for one vertex; returns the number of accepted moves.
+/// Move boundary vertices of boundary facets whose smallest angle is below `facet_target_deg` (CGAL's
+/// `facetAngle`) to enlarge that angle, without letting the smallest dihedral angle of any star drop below
+/// `min(its current value, dihedral_floor_deg)` and within `max_offset` of the input. `faces` are the boundary
+/// facets (any orientation). Returns the facets still below the target.
 #[allow(clippy::too_many_arguments)]
-fn relocate_one(
+pub fn relocate_for_facet_angles(
     pts: &mut [[f64; 3]],
     tets: &[[u32; 4]],
-    star: &[u32],
-    v: u32,
-    boundary: bool,
+    faces: &[[u32; 3]],
     dist_to_input: &dyn Fn(&[f64; 3]) -> f64,
     max_offset: f64,
-    dirs: &[[f64; 3]],
-) -> usize {
+    dihedral_floor_deg: f64,
+    facet_target_deg: f64,
+    max_passes: usize,
+) -> RelocationStats {
+    let stars = Stars::new(pts.len(), tets);
+    // Vertex → boundary facets (CSR).
+    let n = pts.len();
+    let mut fstart = vec![0usize; n + 1];
+    for f in faces {
+        for &v in f {
+            fstart[v as usize + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        fstart[i + 1] += fstart[i];
+    }
+    let mut fill = fstart.clone();
+    let mut vfaces = vec![0u32; fstart[n]];
+    for (fi, f) in faces.iter().enumerate() {
+        for &v in f {
+            vfaces[fill[v as usize]] = fi as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    let angle = |pts: &[[f64; 3]], f: u32| min_triangle_angle_deg(&faces[f as usize].map(|v| pts[v as usize]));
+    let mut stats = RelocationStats::default();
+    for _ in 0..max_passes {
+        stats.passes += 1;
+        let mut verts: Vec<u32> = (0..faces.len() as u32)
+            .filter(|&f| angle(pts, f) < facet_target_deg)
+            .flat_map(|f| faces[f as usize])
+            .collect();
+        if verts.is_empty() {
+            break;
+        }
+        verts.sort_unstable();
+        verts.dedup();
+        let mut moved_this_pass = 0;
+        for v in verts {
+            let star = stars.of(v);
+            let fan = &vfaces[fstart[v as usize]..fstart[v as usize + 1]];
+            let c = Constraint { boundary: true, dist_to_input, max_offset };
+            let p0 = pts[v as usize];
+            let Some(d0) = star_min_dihedral(pts, tets, star, v, &p0) else { continue };
+            let floor = d0.min(dihedral_floor_deg);
+            moved_this_pass += pattern_search(pts, tets, star, v, &c, &|pts, x| {
+                let d = star_min_dihedral(pts, tets, star, v, x)?;
+                if d < floor {
+                    return None;
+                }
+                let a = fan
+                    .iter()
+                    .map(|&f| {
+                        min_triangle_angle_deg(&faces[f as usize].map(|u| if u == v { *x } else { pts[u as usize] }))
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                Some((d.min(dihedral_floor_deg), a.min(facet_target_deg)))
+            });
+        }
+        stats.moves += moved_this_pass;
+        if moved_this_pass == 0 {
+            break;
+        }
+    }
+    stats.slivers_left = (0..faces.len() as u32).filter(|&f| angle(pts, f) < facet_target_deg).count();
+    stats
+}
+
+/// Smallest angle of a triangle in degrees.
+pub fn min_triangle_angle_deg(p: &[[f64; 3]; 3]) -> f64 {
+    let mut m = f64::INFINITY;
+    for k in 0..3 {
+        let u = sub(&p[(k + 1) % 3], &p[k]);
+        let w = sub(&p[(k + 2) % 3], &p[k]);
+        let c = dot(&u, &w) / (norm(&u) * norm(&w));
+        m = m.min(c.clamp(-1.0, 1.0).acos().to_degrees());
+    }
+    m
+}
+
+/// Smallest dihedral angle of `v`'s star with `v` at `x`; `None` when a tet would not stay positive.
+fn star_min_dihedral(pts: &[[f64; 3]], tets: &[[u32; 4]], star: &[u32], v: u32, x: &[f64; 3]) -> Option<f64> {
+    let h = star_scale(pts, tets, star, v);
+    let vol_floor = 1e-6 * h * h * h;
+    let mut worst = f64::INFINITY;
+    for &t in star {
+        let c = tets[t as usize].map(|u| if u == v { *x } else { pts[u as usize] });
+        if tet_volume(&c) <= vol_floor {
+            return None;
+        }
+        worst = worst.min(min_dihedral_deg(&c));
+    }
+    Some(worst)
+}
+
+/// Local length scale: mean edge length from `v` within its star.
+fn star_scale(pts: &[[f64; 3]], tets: &[[u32; 4]], star: &[u32], v: u32) -> f64 {
     let p0 = pts[v as usize];
-    // Local length scale: mean edge from v within its star; volumes must stay above a relative floor.
     let (mut lsum, mut lcount) = (0.0, 0);
     for &t in star {
         for &u in &tets[t as usize] {
             if u != v {
-                let d = pts[u as usize];
-                lsum += ((d[0] - p0[0]).powi(2) + (d[1] - p0[1]).powi(2) + (d[2] - p0[2]).powi(2)).sqrt();
+                lsum += norm(&sub(&pts[u as usize], &p0));
                 lcount += 1;
             }
         }
     }
     if lcount == 0 {
+        0.0
+    } else {
+        lsum / lcount as f64
+    }
+}
+
+/// Derivative-free pattern search for one vertex on a lexicographic objective (`None` = infeasible); a step
+/// is taken only when it strictly improves. Returns 1 if the vertex moved.
+fn pattern_search(
+    pts: &mut [[f64; 3]],
+    tets: &[[u32; 4]],
+    star: &[u32],
+    v: u32,
+    c: &Constraint<'_>,
+    objective: &dyn Fn(&[[f64; 3]], &[f64; 3]) -> Option<(f64, f64)>,
+) -> usize {
+    let h = star_scale(pts, tets, star, v);
+    if h == 0.0 {
         return 0;
     }
-    let h = lsum / lcount as f64;
-    let vol_floor = 1e-6 * h * h * h;
-    let eval = |pts: &[[f64; 3]], x: &[f64; 3]| -> Option<f64> {
-        let mut worst = f64::INFINITY;
-        for &t in star {
-            let c = tets[t as usize].map(|u| if u == v { *x } else { pts[u as usize] });
-            if tet_volume(&c) <= vol_floor {
-                return None;
-            }
-            worst = worst.min(min_dihedral_deg(&c));
-        }
-        Some(worst)
-    };
-    let Some(mut best) = eval(pts, &p0) else {
+    let p0 = pts[v as usize];
+    let Some(mut best) = objective(pts, &p0) else {
         return 0;
     };
+    let better = |a: (f64, f64), b: (f64, f64)| a.0 > b.0 + 1e-9 || (a.0 >= b.0 && a.1 > b.1 + 1e-9);
     let mut x = p0;
-    let mut moves = 0;
     for scale in [0.2, 0.1, 0.05, 0.025, 0.0125] {
         let step = scale * h;
         for _ in 0..6 {
-            let mut cand: Option<(f64, [f64; 3])> = None;
-            for d in dirs {
+            let mut cand: Option<((f64, f64), [f64; 3])> = None;
+            for d in DIRECTIONS.iter() {
                 let y = [x[0] + step * d[0], x[1] + step * d[1], x[2] + step * d[2]];
-                if boundary && dist_to_input(&y) > max_offset {
+                if c.boundary && (c.dist_to_input)(&y) > c.max_offset {
                     continue;
                 }
-                if let Some(f) = eval(pts, &y) {
-                    if f > best + 1e-9 && cand.is_none_or(|c| f > c.0) {
+                if let Some(f) = objective(pts, &y) {
+                    if better(f, best) && cand.is_none_or(|(g, _)| better(f, g)) {
                         cand = Some((f, y));
                     }
                 }
@@ -172,9 +297,10 @@ fn relocate_one(
     }
     if x != p0 {
         pts[v as usize] = x;
-        moves += 1;
+        1
+    } else {
+        0
     }
-    moves
 }
 
 #[cfg(test)]
