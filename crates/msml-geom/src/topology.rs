@@ -242,8 +242,37 @@ pub struct TetBoundary {
     pub face_tet: Vec<u32>,
 }
 
-/// Faces of a tet (a,b,c,d) that point outward when the tet is positively oriented.
-const TET_FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
+/// Faces of a tet (a,b,c,d) that point outward when the tet is positively oriented: face `k` is opposite vertex `k`.
+pub const TET_FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
+
+/// The faces used by exactly one tet, as node triples in the outward orientation of a positive tet
+/// ([`TET_FACES`] order), sorted by their sorted-node key. The index-level counterpart of [`tet_boundary`] for
+/// meshers and renderers that keep their own point arrays. O(n log n).
+pub fn tet_boundary_faces(tets: &[[u32; 4]]) -> Vec<[u32; 3]> {
+    let mut keyed: Vec<([u32; 3], [u32; 3])> = Vec::with_capacity(tets.len() * 4);
+    for t in tets {
+        for f in TET_FACES {
+            let tri = [t[f[0]], t[f[1]], t[f[2]]];
+            let mut key = tri;
+            key.sort_unstable();
+            keyed.push((key, tri));
+        }
+    }
+    keyed.par_sort_unstable();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < keyed.len() {
+        let mut j = i + 1;
+        while j < keyed.len() && keyed[j].0 == keyed[i].0 {
+            j += 1;
+        }
+        if j - i == 1 {
+            out.push(keyed[i].1);
+        }
+        i = j;
+    }
+    out
+}
 
 /// Extract the faces used by exactly one tet, oriented outward (inverted tets are accounted for), ordered by
 /// (owning tet, local face). O(n log n).

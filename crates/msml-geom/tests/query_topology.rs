@@ -102,6 +102,32 @@ fn tet_boundary_of_kuhn_cube() {
 }
 
 #[test]
+fn tet_boundary_faces_agree_with_tet_boundary() {
+    let m = kuhn_cube();
+    let faces = tet_boundary_faces(&m.tets);
+    assert_eq!(faces.len(), 12);
+    let keys: Vec<[u32; 3]> = faces
+        .iter()
+        .map(|f| {
+            let mut k = *f;
+            k.sort_unstable();
+            k
+        })
+        .collect();
+    assert!(keys.windows(2).all(|w| w[0] < w[1]), "sorted by key, no duplicates");
+    // Same faces, same orientation as the compacted extraction (the Kuhn cube's nodes are all used, in order).
+    let b = tet_boundary(&m);
+    let rotations = |f: [u32; 3]| [f, [f[1], f[2], f[0]], [f[2], f[0], f[1]]];
+    for t in &b.surface.triangles {
+        let t = t.map(|v| b.tet_vertex[v as usize]);
+        assert!(faces.iter().any(|f| rotations(*f).contains(&t)), "{t:?} missing or reversed");
+    }
+    let s = TriSurface { points: m.points.clone(), triangles: faces, ..Default::default() };
+    assert!((surface_signed_volume(&s) - 1.0).abs() < 1e-12, "outward");
+    assert!(tet_boundary_faces(&[]).is_empty());
+}
+
+#[test]
 fn tet_quality_regular_and_sliver() {
     let reg = [P3::new(1.0, 1.0, 1.0), P3::new(1.0, -1.0, -1.0), P3::new(-1.0, 1.0, -1.0), P3::new(-1.0, -1.0, 1.0)];
     let q = tet_quality(&reg);

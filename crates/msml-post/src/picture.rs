@@ -25,34 +25,7 @@ pub struct DrawMesh {
 }
 
 /// The outer faces of a tetrahedral mesh (faces that belong to exactly one tet), oriented outward.
-/// O(n log n): faces are sorted by their vertex keys.
-pub fn boundary_faces(tets: &[[u32; 4]]) -> Vec<[u32; 3]> {
-    // Faces opposite each vertex, ordered so that they point outward for a positive tet.
-    const FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
-    let mut keyed: Vec<([u32; 3], [u32; 3])> = Vec::with_capacity(tets.len() * 4);
-    for t in tets {
-        for f in FACES {
-            let tri = [t[f[0]], t[f[1]], t[f[2]]];
-            let mut key = tri;
-            key.sort_unstable();
-            keyed.push((key, tri));
-        }
-    }
-    keyed.sort_unstable_by(|a, b| a.0.cmp(&b.0));
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < keyed.len() {
-        let mut j = i + 1;
-        while j < keyed.len() && keyed[j].0 == keyed[i].0 {
-            j += 1;
-        }
-        if j - i == 1 {
-            out.push(keyed[i].1);
-        }
-        i = j;
-    }
-    out
-}
+pub use msml_geom::topology::tet_boundary_faces as boundary_faces;
 
 /// A named viewing direction.
 #[derive(Debug, Clone, Copy)]

@@ -35,16 +35,41 @@ impl PointIndex {
                 return Err(QueryError::NonFinitePoint { point: i as u32 });
             }
         }
-        let mut ids: Vec<u32> = (0..points.len() as u32).collect();
+        Ok(Self::build_over(points, (0..points.len() as u32).collect()))
+    }
+
+    /// Build over the points `ids` of `points` only (e.g. the boundary vertices of a volume mesh, or the
+    /// labelled points of a surface), in O(m log m) for m ids. Results are indices into `points`, ordered and
+    /// tie-broken by that index exactly as for [`PointIndex::new`] on the selected points. `ids` is a set:
+    /// order and repetitions do not matter. Errors on an id out of range or a non-finite selected point
+    /// (the others are never read).
+    pub fn with_subset(points: &[P3], ids: &[u32]) -> Result<Self, QueryError> {
+        let mut ids = ids.to_vec();
+        // Sorted, unique ids: the tree depends only on the set, and k-nearest never repeats a point.
+        ids.sort_unstable();
+        ids.dedup();
+        for &i in &ids {
+            let Some(p) = points.get(i as usize) else {
+                return Err(QueryError::SubsetIndexOutOfRange { index: i, points: points.len() });
+            };
+            if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
+                return Err(QueryError::NonFinitePoint { point: i });
+            }
+        }
+        Ok(Self::build_over(points, ids))
+    }
+
+    /// The tree over `points[ids]` (validated by the caller).
+    fn build_over(points: &[P3], mut ids: Vec<u32>) -> Self {
         let mut nodes = Vec::new();
-        if !points.is_empty() {
+        if !ids.is_empty() {
             build(points, &mut ids, 0, &mut nodes);
         }
         let pts = ids.iter().map(|&i| {
             let p = points[i as usize];
             [p.x, p.y, p.z]
         });
-        Ok(PointIndex { nodes, pts: pts.collect(), ids })
+        PointIndex { nodes, pts: pts.collect(), ids }
     }
 
     /// Number of indexed points.
@@ -185,4 +210,72 @@ pub fn k_nearest_brute_force(points: &[P3], p: &P3, k: usize) -> Vec<(u32, f64)>
     all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     all.truncate(k);
     all.into_iter().map(|(d2, i)| (i, d2.sqrt())).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((*seed >> 11) as f64) / ((1u64 << 53) as f64)
+    }
+
+    /// Brute force over the subset: sorted by (distance, original index).
+    fn subset_brute_force(points: &[P3], ids: &[u32], q: &P3) -> Vec<(u32, f64)> {
+        let mut all: Vec<(f64, u32)> = ids.iter().map(|&i| ((points[i as usize] - q).norm_squared(), i)).collect();
+        all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        all.dedup_by_key(|e| e.1);
+        all.into_iter().map(|(d2, i)| (i, d2.sqrt())).collect()
+    }
+
+    #[test]
+    fn subset_index_equals_brute_force_with_ties() {
+        let mut s = 3u64;
+        // Half the points on an integer grid, so exact distance ties and duplicate coordinates occur.
+        let pts: Vec<P3> = (0..600)
+            .map(|i| {
+                let p = P3::new(lcg(&mut s) * 8.0, lcg(&mut s) * 8.0, lcg(&mut s) * 2.0);
+                if i % 2 == 0 {
+                    P3::new(p.x.round(), p.y.round(), p.z.round())
+                } else {
+                    p
+                }
+            })
+            .collect();
+        // An unsorted selection with repetitions (the set semantics must hide both).
+        let mut ids: Vec<u32> = (0..600u32).filter(|i| i % 3 != 1).rev().collect();
+        ids.extend([0, 5, 5, 597]);
+        let idx = PointIndex::with_subset(&pts, &ids).unwrap();
+        assert_eq!(idx.len(), 400);
+        for _ in 0..300 {
+            let q = P3::new((lcg(&mut s) * 10.0 - 1.0).round(), (lcg(&mut s) * 10.0 - 1.0).round(), lcg(&mut s).round());
+            let bf = subset_brute_force(&pts, &ids, &q);
+            assert_eq!(idx.nearest(&q), bf.first().copied());
+            assert_eq!(idx.k_nearest(&q, 7), bf[..7].to_vec());
+            let within: Vec<(u32, f64)> =
+                bf.iter().copied().filter(|&(i, _)| (pts[i as usize] - q).norm_squared() <= 1.5 * 1.5).collect();
+            assert_eq!(idx.within_radius(&q, 1.5), within);
+        }
+        // The full subset gives the same answers as `new`.
+        let all: Vec<u32> = (0..pts.len() as u32).collect();
+        let (a, b) = (PointIndex::with_subset(&pts, &all).unwrap(), PointIndex::new(&pts).unwrap());
+        let q = P3::new(3.0, 4.0, 1.0);
+        assert_eq!(a.k_nearest(&q, 20), b.k_nearest(&q, 20));
+    }
+
+    #[test]
+    fn subset_index_checks_only_selected_points() {
+        let pts = vec![P3::new(0.0, 0.0, 0.0), P3::new(f64::NAN, 0.0, 0.0), P3::new(2.0, 0.0, 0.0)];
+        // The NaN point is not selected, so it is never read.
+        let idx = PointIndex::with_subset(&pts, &[2, 0]).unwrap();
+        assert_eq!(idx.nearest(&P3::new(1.5, 0.0, 0.0)), Some((2, 0.5)));
+        // Equidistant from 0 and 2: the lower index wins.
+        assert_eq!(idx.nearest(&P3::new(1.0, 0.0, 0.0)), Some((0, 1.0)));
+        assert_eq!(PointIndex::with_subset(&pts, &[0, 1]).unwrap_err(), QueryError::NonFinitePoint { point: 1 });
+        let e = PointIndex::with_subset(&pts, &[0, 3]).unwrap_err();
+        assert_eq!(e.code(), "Q104");
+        assert!(e.to_string().contains("point 3") && e.to_string().contains("3 points"), "{e}");
+        assert!(PointIndex::with_subset(&pts, &[]).unwrap().nearest(&P3::origin()).is_none());
+    }
 }

@@ -43,6 +43,14 @@ pub enum QueryError {
         /// Number of points.
         points: usize,
     },
+    /// A point subset names a point that does not exist ([`PointIndex::with_subset`]).
+    #[error("Q104: point subset names point {index}, but there are only {points} points")]
+    SubsetIndexOutOfRange {
+        /// The bad index.
+        index: u32,
+        /// Number of points.
+        points: usize,
+    },
 }
 
 impl QueryError {
@@ -52,6 +60,7 @@ impl QueryError {
             QueryError::NoTriangles => "Q101",
             QueryError::NonFinitePoint { .. } => "Q102",
             QueryError::IndexOutOfRange { .. } => "Q103",
+            QueryError::SubsetIndexOutOfRange { .. } => "Q104",
         }
     }
 }

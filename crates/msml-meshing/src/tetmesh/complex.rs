@@ -6,8 +6,8 @@ use rayon::prelude::*;
 use super::delaunay::NONE;
 use super::quality::min_dihedral_deg;
 
-/// Outward faces of a positive tet: the face opposite vertex `k` is `FACES[k]`.
-pub const FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
+/// Outward faces of a positive tet: the face opposite vertex `k` is `FACES[k]` (msml-geom's convention).
+pub use msml_geom::topology::TET_FACES as FACES;
 
 /// A Delaunay tetrahedralisation with a "kept" flag per tet (the volume mesh is the kept set).
 pub struct Complex<'a> {

@@ -619,32 +619,9 @@ fn finish(
     Ok((mesh, report))
 }
 
-/// Boundary faces of a tet set (outward oriented), sorted.
-pub fn boundary_faces(tets: &[[u32; 4]]) -> Vec<[u32; 3]> {
-    let mut faces: Vec<([u32; 3], [u32; 3])> = Vec::with_capacity(tets.len() * 4);
-    for t in tets {
-        for f in FACES {
-            let o = [t[f[0]], t[f[1]], t[f[2]]];
-            let mut k = o;
-            k.sort_unstable();
-            faces.push((k, o));
-        }
-    }
-    faces.par_sort_unstable();
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < faces.len() {
-        let mut j = i + 1;
-        while j < faces.len() && faces[j].0 == faces[i].0 {
-            j += 1;
-        }
-        if j - i == 1 {
-            out.push(faces[i].1);
-        }
-        i = j;
-    }
-    out
-}
+/// Boundary faces of a tet set (outward oriented), sorted (msml-geom's extraction, re-exported for the mesher's
+/// users).
+pub use msml_geom::topology::tet_boundary_faces as boundary_faces;
 
 /// Quality and fidelity figures of a tet mesh against its input surface.
 fn measure(
