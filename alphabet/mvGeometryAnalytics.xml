@@ -17,7 +17,7 @@
     </input>
     <output>
         <arg name="geometry" logical="object" physical="vector.float"/>
-        <arg name="metricsFile" logical="object" physical="file">
+        <arg name="metricsFile" logical="object" physical="json">
             <meta key="doc">JSON with every metric above, the landmark coordinates of annulus and ring, and the undersizing in percent (for the run report).</meta>
         </arg>
         <arg name="annulusPerimeter" logical="Scalar" physical="float"/>

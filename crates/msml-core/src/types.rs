@@ -58,6 +58,8 @@ pub const PHYSICAL_TYPES: &[TypeDef] = &[
     t("ctx", Some("ContainerFile"), &["ctx"], Some("ctx")),
     t("vdx", Some("ContainerFile"), &["vdx"], Some("vdx")),
     t("XML", Some("InFile"), &["XML", "xml"], Some("xml")),
+    // Not in the original hierarchy: analytics write their metrics as JSON, and a `.dat` name would hide that.
+    t("JSON", Some("InFile"), &["JSON", "json"], Some("json")),
 ];
 
 /// The logical hierarchy of docs §3.1 (`Top` is the root; `top`, `object` and `*` are spellings of it).
@@ -414,6 +416,9 @@ mod tests {
     fn hierarchy() {
         assert!(physical_le("VTU", "VTK"));
         assert!(physical_le("VTP", "InFile"));
+        // A JSON output feeds a generic `file` input and is named `.json`.
+        assert!(physical_le("JSON", "InFile") && !physical_le("InFile", "JSON"));
+        assert_eq!(extension("JSON"), "json");
         assert!(!physical_le("VTK", "VTU"));
         assert!(!physical_le("float", "int"));
         assert!(logical_le(Some("TetrahedralVolume"), Some("Mesh")));
