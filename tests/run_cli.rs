@@ -223,6 +223,24 @@ fn a_streaming_consumer_runs_while_its_producer_writes_steps() {
     let o = msml_run(dir.path(), &fixture("streaming.msml.xml"), &["-o", "out", "--jobs", "2"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     assert_eq!(statuses(&manifest(&out)), vec![("sim", Cached), ("post", Cached)]);
+    // Another output folder sharing the cache: both tasks are cache hits and the restored series is complete
+    // (index, every step file, sidecar and completion marker), byte for byte.
+    let cache = out.join(".msml-cache");
+    let o = msml_run(
+        dir.path(),
+        &fixture("streaming.msml.xml"),
+        &["-o", "other", "--jobs", "2", "--cache-dir", cache.to_str().unwrap()],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let other = dir.path().join("other");
+    assert_eq!(statuses(&manifest(&other)), vec![("sim", Cached), ("post", Cached)]);
+    let series: Vec<PathBuf> = files_under(&out.join("series")).into_iter().filter(|p| p.is_file()).collect();
+    assert!(series.len() >= 5 + 2, "index, 5 steps, marker: {series:?}");
+    for f in &series {
+        let rel = f.strip_prefix(&out).unwrap();
+        let restored = std::fs::read(other.join(rel)).unwrap_or_else(|e| panic!("{} not restored: {e}", rel.display()));
+        assert_eq!(restored, std::fs::read(f).unwrap(), "{}", rel.display());
+    }
 }
 
 #[test]

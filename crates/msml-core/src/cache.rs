@@ -23,8 +23,9 @@ use std::time::SystemTime;
 
 use crate::value::Value;
 
-/// Version of the key and record layout; part of every key.
-pub const CACHE_FORMAT: &str = "msml-cache-v1";
+/// Version of the key and record layout; part of every key (v2: records of a series index list its step files,
+/// sidecar and completion marker, so v1 records are not reused).
+pub const CACHE_FORMAT: &str = "msml-cache-v2";
 
 /// Errors of the cache itself (never fatal to a run: a broken record is treated as a miss).
 #[derive(Debug, thiserror::Error)]

@@ -413,6 +413,20 @@ pub(crate) fn execute(
     for v in outputs.values() {
         paths.extend(value_paths(v).into_iter().map(Path::to_path_buf));
     }
+    // A series index names its step files only: record them, its sidecar and its completion marker too, so that
+    // a cache hit in another output folder restores the whole series, not a dangling index.
+    let indexes: Vec<PathBuf> = paths.iter().filter(|p| p.extension().is_some_and(|e| e == "pvd")).cloned().collect();
+    for pvd in indexes {
+        if let Ok(steps) = crate::stream::read_pvd(&pvd) {
+            paths.extend(steps.into_iter().map(|(_, f)| f));
+        }
+        let stem = pvd.file_stem().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        for extra in [pvd.with_file_name(format!("{stem}.series.json")), crate::stream::completion_marker(&pvd)] {
+            if extra.is_file() {
+                paths.push(extra);
+            }
+        }
+    }
     for p in paths {
         let portable = portable_path(&p, env.out_dir);
         if files.contains_key(&portable) {
