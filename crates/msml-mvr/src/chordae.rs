@@ -1,13 +1,13 @@
 //! `mvrBCdataExtender`: chordae attachment points on the lower leaflet rim by farthest-first traversal and
 //! their force vectors (paper Algorithms 5–6, docs §8).
 
+use msml_geom::query::PointIndex;
 use msml_geom::{P3, V3};
 
 use crate::classify::Segmentation;
 use crate::error::MvrError;
 use crate::landmarks::ANTERIOR;
 use crate::mesh::{self, BoundarySurface};
-use crate::spatial::PointTree;
 
 /// Where the chordae pull.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -109,9 +109,14 @@ pub fn chordae_bcs(
     }
     let near_annulus: Vec<bool> = if opts.annulus_clearance > 0.0 {
         let ann: Vec<u32> = (0..seg_ids.len() as u32).filter(|&i| (0..=16).contains(&seg_ids[i as usize])).collect();
-        let tree = PointTree::with_subset(seg_points, ann);
+        let tree = PointIndex::with_subset(seg_points, &ann)
+            .map_err(|e| MvrError::from_query("segmentation", seg_points, e))?;
         let r2 = opts.annulus_clearance * opts.annulus_clearance;
-        points.iter().map(|p| tree.nearest(p).is_some_and(|(_, d2)| d2 < r2)).collect()
+        // The squared distance is recomputed from the point so the strict `< r²` test is exact.
+        points
+            .iter()
+            .map(|p| tree.nearest(p).is_some_and(|(i, _)| (seg_points[i as usize] - p).norm_squared() < r2))
+            .collect()
     } else {
         vec![false; points.len()]
     };

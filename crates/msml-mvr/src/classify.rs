@@ -1,13 +1,13 @@
 //! Upper/lower side (paper Algorithms 1 and 2) and anterior/posterior leaflet (Algorithm 3) of the boundary
 //! facets of a volume mesh, against the annotated segmentation S′ (docs §5).
 
+use msml_geom::query::{PointIndex, SurfaceLocator};
 use msml_geom::{TriSurface, P3, V3};
 use rayon::prelude::*;
 
 use crate::error::MvrError;
 use crate::landmarks::{self, AnnulusLandmarks, ANTERIOR, POSTERIOR};
 use crate::mesh;
-use crate::spatial::{PointTree, TriangleLocator};
 
 /// Material ID of the tetrahedra in the `.inp`.
 pub const MAT_TET: i64 = 10;
@@ -71,8 +71,8 @@ pub struct Segmentation {
     pub component_orientation: Vec<(V3, bool)>,
     /// Triangles whose winding was reversed to make each component consistent.
     pub rewound: usize,
-    locator: TriangleLocator,
-    leaflet_points: PointTree,
+    locator: SurfaceLocator,
+    leaflet_points: PointIndex,
 }
 
 impl Segmentation {
@@ -121,9 +121,13 @@ impl Segmentation {
         let rewound = report.flipped.len();
         let labelled: Vec<u32> =
             (0..ids.len() as u32).filter(|&i| matches!(ids[i as usize], ANTERIOR | POSTERIOR)).collect();
+        // On the triangles as given, not the rewound copy: a closest point's rounding depends on corner order.
+        let locator = SurfaceLocator::new(s).map_err(|e| MvrError::from_query(input, &s.points, e))?;
+        let leaflet_points =
+            PointIndex::with_subset(&s.points, &labelled).map_err(|e| MvrError::from_query(input, &s.points, e))?;
         Ok(Segmentation {
-            locator: TriangleLocator::new(&s.points, &s.triangles),
-            leaflet_points: PointTree::with_subset(&s.points, labelled),
+            locator,
+            leaflet_points,
             points: s.points.clone(),
             triangles: s.triangles.clone(),
             ids,
@@ -139,7 +143,7 @@ impl Segmentation {
     /// Signed half-space test of Algorithm 2 for one vertex: +1 if `v` lies on the positive side of the plane
     /// through its closest point p′ with normal N′(c′), −1 otherwise (a zero counts as −1, as in the paper).
     pub fn half_space_vote(&self, v: &P3) -> i32 {
-        let c = self.locator.closest(v).expect("segmentation has triangles");
+        let c = self.locator.closest_point(v);
         if self.normals[c.triangle as usize].dot(&(v - c.point)) > 0.0 {
             1
         } else {
@@ -158,7 +162,7 @@ impl Segmentation {
     /// triangle's vertices, or the nearest labelled point if that triangle carries none. Unlike a nearest-point
     /// query this is unambiguous where the two unwelded leaflets have coincident points (the commissures).
     pub fn leaflet_at(&self, v: &P3) -> i64 {
-        let c = self.locator.closest(v).expect("segmentation has triangles");
+        let c = self.locator.closest_point(v);
         let t = self.triangles[c.triangle as usize];
         let vote: i32 = t
             .iter()
@@ -176,7 +180,7 @@ impl Segmentation {
     }
 
     /// `VertexIDs` of the S′ point nearest to `v` (any label).
-    pub fn nearest_id(&self, v: &P3, tree: &PointTree) -> i64 {
+    pub fn nearest_id(&self, v: &P3, tree: &PointIndex) -> i64 {
         let (i, _) = tree.nearest(v).expect("non-empty");
         self.ids[i as usize]
     }
@@ -201,7 +205,7 @@ pub fn classify_sides(seg: &Segmentation, points: &[P3], facets: &[[u32; 3]], al
             .par_iter()
             .map(|f| {
                 let n = mesh::triangle_normal(points, f);
-                let c = seg.locator.closest(&points[f[0] as usize]).expect("segmentation has triangles");
+                let c = seg.locator.closest_point(&points[f[0] as usize]);
                 n.dot(&seg.normals[c.triangle as usize]) > 0.0
             })
             .collect(),

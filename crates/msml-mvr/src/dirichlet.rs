@@ -1,11 +1,11 @@
 //! `mvrBCdataProducer`: pointwise Dirichlet BCs for the ring sutures (paper Algorithm 4, docs §7), with the
 //! validation the original lacked.
 
+use msml_geom::query::PointIndex;
 use msml_geom::{P3, V3};
 
 use crate::error::MvrError;
 use crate::landmarks::{self, AnnulusLandmarks, N_LANDMARKS};
-use crate::spatial::PointTree;
 
 /// Where auxiliary (midpoint) BC points sit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -105,13 +105,14 @@ pub fn ring_dirichlet_bcs(
             return Err(MvrError::TargetAtOrigin { index: 2 * k, what: format!("ring landmark {k}") });
         }
     }
-    let tree = PointTree::with_subset(mesh_points, boundary_vertices.to_vec());
+    let tree = PointIndex::with_subset(mesh_points, boundary_vertices)
+        .map_err(|e| MvrError::from_query("volumeMesh", mesh_points, e))?;
     let mut valve_pts = [P3::origin(); N_LANDMARKS];
     let mut snap = [0.0; N_LANDMARKS];
     for k in 0..N_LANDMARKS {
-        let (v, d2) = tree.nearest(&valve.points[k]).expect("non-empty");
+        let (v, d) = tree.nearest(&valve.points[k]).expect("non-empty");
         valve_pts[k] = mesh_points[v as usize];
-        snap[k] = d2.sqrt();
+        snap[k] = d;
     }
     // Interleave L0, M01, L1, …, L15, M15,0 on both arrays.
     let mut vp = Vec::with_capacity(2 * N_LANDMARKS + 4);

@@ -1,6 +1,8 @@
 //! Errors of the MVR algorithms, each with a stable code (`E5xx`) so scenes and tests can match on them.
 
 use msml_core::OperatorError;
+use msml_geom::query::QueryError;
+use msml_geom::P3;
 
 /// Everything the MVR algorithms refuse. Messages name the input and the entity (landmark, point, facet).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -59,6 +61,25 @@ impl MvrError {
             MvrError::ConflictingNodeConstraint { .. } => "E510",
             MvrError::Parameter { .. } => "E511",
             MvrError::BadIndex { .. } => "E512",
+        }
+    }
+}
+
+impl MvrError {
+    /// The MVR error for a query structure (msml-geom `PointIndex`, `SurfaceLocator`) that could not be built
+    /// over `points` of `input`, so the message names the input and the offending point or cell.
+    pub(crate) fn from_query(input: &str, points: &[P3], e: QueryError) -> Self {
+        let input = input.to_string();
+        match e {
+            QueryError::NonFinitePoint { point } => {
+                let p = points.get(point as usize).copied().unwrap_or_else(|| P3::new(f64::NAN, f64::NAN, f64::NAN));
+                MvrError::NonFinitePoint { input, index: point as usize, x: p.x, y: p.y, z: p.z }
+            }
+            QueryError::IndexOutOfRange { triangle, index, points } => {
+                MvrError::BadIndex { input, cell: triangle as usize, point: index, count: points }
+            }
+            QueryError::NoTriangles => MvrError::Degenerate { input, message: "has no triangles".into() },
+            other => MvrError::Degenerate { input, message: other.to_string() },
         }
     }
 }

@@ -24,7 +24,6 @@ pub mod inp;
 pub mod landmarks;
 pub mod mesh;
 pub mod ops;
-pub mod spatial;
 pub mod synthetic;
 
 pub use error::MvrError;

@@ -16,6 +16,15 @@ fn lm(s: &TriSurface) -> landmarks::AnnulusLandmarks {
     landmarks::collect_landmarks("s", &s.points, &ids).unwrap()
 }
 
+/// Default synthetic valve, its shell tet mesh (0.5 mm), the mesh's boundary and the default ring.
+fn shell_fixture() -> (TriSurface, msml_geom::TetMesh, mesh::BoundarySurface, TriSurface) {
+    let s = synthetic::synthetic_valve(&ValveParams::default()).unwrap();
+    let vol = synthetic::shell_tet_mesh(&s, 0.5);
+    let b = mesh::boundary_surface(&vol);
+    let r = synthetic::synthetic_ring(&RingParams::default()).unwrap();
+    (s, vol, b, r)
+}
+
 fn within(x: f64, want: f64, rel: f64) -> bool {
     (x - want).abs() <= rel * want.abs()
 }
@@ -254,10 +263,7 @@ fn broken_ring_is_rejected_naming_missing_landmarks() {
 
 #[test]
 fn reversed_ring_needs_the_flag_and_bound_is_enforced() {
-    let s = synthetic::synthetic_valve(&ValveParams::default()).unwrap();
-    let vol = synthetic::shell_tet_mesh(&s, 0.5);
-    let b = mesh::boundary_surface(&vol);
-    let r = synthetic::synthetic_ring(&RingParams::default()).unwrap();
+    let (s, vol, b, r) = shell_fixture();
     let mut rl = lm(&r);
     // Mirror the annotation: landmark k ↔ (16 − k) mod 16.
     let orig = rl.points;
@@ -366,4 +372,77 @@ fn default_valve_size() {
     // 2 leaflets × 33 columns × 17 rows; 2 × 32 × 16 × 2 triangles.
     assert_eq!(s.points.len(), 1122);
     assert_eq!(s.triangles.len(), 2048);
+}
+
+/// Lowest-index argmin of |p − q|² over `ids`: the brute-force reference for nearest-point queries.
+fn brute_nearest(points: &[P3], ids: impl Iterator<Item = u32>, q: &P3) -> (u32, f64) {
+    ids.map(|i| (i, (points[i as usize] - q).norm_squared()))
+        .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
+        .unwrap()
+}
+
+/// The segmentation's point and surface queries (msml-geom `PointIndex` / `SurfaceLocator`) equal brute force,
+/// including the exact ties of the unwelded leaflets' coincident points (lowest index wins).
+#[test]
+fn segmentation_queries_equal_brute_force() {
+    let s = synthetic::synthetic_valve(&ValveParams::default()).unwrap();
+    let seg = Segmentation::new("valve", &s, NormalOrientation::Atrial).unwrap();
+    let all = msml_geom::query::PointIndex::new(&seg.points).unwrap();
+    // The valve's own points (exact ties between the leaflets' coincident points) and points off the surface.
+    let mut qs: Vec<P3> = seg.points.iter().step_by(7).copied().collect();
+    let mut state = 11u64;
+    let mut rnd = || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((state >> 11) as f64) / ((1u64 << 53) as f64)
+    };
+    for _ in 0..400 {
+        qs.push(P3::new(rnd() * 50.0 - 25.0, rnd() * 50.0 - 25.0, rnd() * 30.0 - 22.0));
+    }
+    let labelled = || (0..seg.ids.len() as u32).filter(|&i| matches!(seg.ids[i as usize], 17 | 18));
+    let mut ties = 0;
+    for q in &qs {
+        let (i, _) = brute_nearest(&seg.points, labelled(), q);
+        assert_eq!(seg.nearest_leaflet_label(q), seg.ids[i as usize], "at {q:?}");
+        let (j, _) = brute_nearest(&seg.points, 0..seg.points.len() as u32, q);
+        assert_eq!(seg.nearest_id(q, &all), seg.ids[j as usize], "at {q:?}");
+        assert_eq!(all.nearest(q).unwrap().0, j);
+        let c = msml_geom::query::closest_point_brute_force(&s, q).unwrap();
+        let dot = seg.normals[c.triangle as usize].dot(&(q - c.point));
+        assert_eq!(seg.half_space_vote(q), if dot > 0.0 { 1 } else { -1 }, "at {q:?}");
+        if seg.points.iter().filter(|p| *p == q).count() > 1 {
+            ties += 1;
+        }
+    }
+    assert!(ties > 0, "the query set must contain coincident-point ties");
+}
+
+/// Landmark snapping takes the nearest boundary vertex (lowest index on ties), equal to brute force; a bad vertex
+/// subset is a located error, not a panic.
+#[test]
+fn ring_snapping_equals_brute_force_and_checks_the_vertex_subset() {
+    let (s, vol, b, r) = shell_fixture();
+    let (valve, ring) = (lm(&s), lm(&r));
+    let bcs =
+        dirichlet::ring_dirichlet_bcs(&vol.points, &b.vertices, &valve, &ring, &DirichletOptions::default()).unwrap();
+    for k in 0..16 {
+        let (v, d2) = brute_nearest(&vol.points, b.vertices.iter().copied(), &valve.points[k]);
+        assert_eq!(bcs.snap_distances[k], d2.sqrt(), "landmark {k}");
+        assert_eq!(bcs.points[2 * k], vol.points[v as usize], "landmark {k}");
+    }
+    let mut bad = b.vertices.clone();
+    bad.push(vol.points.len() as u32);
+    let e = dirichlet::ring_dirichlet_bcs(&vol.points, &bad, &valve, &ring, &DirichletOptions::default()).unwrap_err();
+    assert_eq!(e.code(), "E508", "{e}");
+    assert!(e.to_string().contains("volumeMesh") && e.to_string().contains("Q104"), "{e}");
+    let mut nan = vol.points.clone();
+    nan[b.vertices[3] as usize].x = f64::NAN;
+    let e = dirichlet::ring_dirichlet_bcs(&nan, &b.vertices, &valve, &ring, &DirichletOptions::default()).unwrap_err();
+    let bad_vertex = b.vertices[3] as usize;
+    match &e {
+        MvrError::NonFinitePoint { input, index, x, .. } => {
+            assert_eq!((input.as_str(), *index), ("volumeMesh", bad_vertex), "{e}");
+            assert!(x.is_nan());
+        }
+        other => panic!("expected E504, got {other}"),
+    }
 }

@@ -249,7 +249,8 @@ mod tests {
         let idx = PointIndex::with_subset(&pts, &ids).unwrap();
         assert_eq!(idx.len(), 400);
         for _ in 0..300 {
-            let q = P3::new((lcg(&mut s) * 10.0 - 1.0).round(), (lcg(&mut s) * 10.0 - 1.0).round(), lcg(&mut s).round());
+            let q =
+                P3::new((lcg(&mut s) * 10.0 - 1.0).round(), (lcg(&mut s) * 10.0 - 1.0).round(), lcg(&mut s).round());
             let bf = subset_brute_force(&pts, &ids, &q);
             assert_eq!(idx.nearest(&q), bf.first().copied());
             assert_eq!(idx.k_nearest(&q, 7), bf[..7].to_vec());
