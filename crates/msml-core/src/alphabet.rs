@@ -2,7 +2,7 @@
 //!
 //! Sources are layered: the alphabet embedded in the binary first, then every `--alphabet DIR` (searched
 //! recursively, files in sorted path order). A definition from a directory replaces an embedded one of the same
-//! name (that is how a user overrides one operator); two definitions of one name within the directories, or within
+//! name (that is how a user overrides one operator; warning `W017` names both files); two definitions of one name within the directories, or within
 //! the embedded set, are an error (`E016`) naming both files.
 
 use std::collections::BTreeMap;
@@ -226,6 +226,27 @@ pub fn load_alphabet(dirs: &[PathBuf], embedded: &[(String, String)]) -> (Alphab
         match std::fs::read_to_string(&f) {
             Ok(text) => add_file(&mut user, &f, &text, &mut diags),
             Err(e) => diags.push(Diagnostic::error("E001", None, format!("cannot read `{}`: {e}", f.display()))),
+        }
+    }
+    // Overriding is allowed (that is what `--alphabet` is for) but never silent — unless the file is a verbatim
+    // copy of the embedded one (e.g. `--alphabet crates/msml-example-op/alphabet`).
+    let embedded_text = |file: &Path| {
+        embedded.iter().find(|(n, _)| Path::new("<embedded>").join(n) == file).map(|(_, t)| t.trim().to_string())
+    };
+    for (name, e) in &user {
+        if let Some(old) = alphabet.entries.get(name) {
+            let same = std::fs::read_to_string(&e.file).ok().map(|t| t.trim().to_string());
+            if same.is_some() && same == embedded_text(&old.file) {
+                continue;
+            }
+            diags.push(
+                Diagnostic::warning(
+                    "W017",
+                    Some(e.span.clone()),
+                    format!("`{name}` from `{}` replaces the definition in `{}`", e.file.display(), old.file.display()),
+                )
+                .with_help("remove the file from the --alphabet folder to use the built-in definition"),
+            );
         }
     }
     alphabet.entries.extend(user);
@@ -632,7 +653,17 @@ mod tests {
         )];
         let (a, d) = load_alphabet(&[shared()], &emb);
         assert_eq!(a.element("mass").unwrap().parameters[0].name, "massDensity");
-        assert!(!d.iter().any(|d| d.message.contains("`mass`")));
+        // The override is reported, naming both files, as a warning (not refused).
+        let w: Vec<_> = d.iter().filter(|d| d.message.contains("`mass`")).collect();
+        assert_eq!(w.len(), 1, "{w:#?}");
+        assert_eq!((w[0].code, w[0].is_error()), ("W017", false));
+        assert!(w[0].message.contains("<embedded>/mass.xml") && w[0].message.contains("mass.xml"), "{}", w[0].message);
+        assert!(w[0].span.is_some());
+        // A verbatim copy of the embedded file in a directory is not worth a warning.
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("mass.xml"), &emb[0].1).unwrap();
+        let (_, d) = load_alphabet(&[dir.path().to_path_buf()], &emb);
+        assert!(!d.iter().any(|d| d.code == "W017"), "{d:#?}");
     }
 
     #[test]

@@ -125,6 +125,7 @@ pub const CODES: &[(&str, &str)] = &[
     ("E063", "feature not supported by the chosen exporter"),
     ("E080", "bad --set option"),
     ("W003", "unknown solver attribute"),
+    ("W017", "an --alphabet definition replaces an embedded one"),
     ("W030", "logical type mismatch"),
     ("W031", "unknown logical type"),
     ("W033", "alphabet parameter shares its name with an output"),
