@@ -54,6 +54,9 @@ pub struct RunArgs {
     /// Cache folder (default `OUT/.msml-cache`); several output folders may share one.
     #[arg(long, value_name = "DIR")]
     pub cache_dir: Option<PathBuf>,
+    /// Run the simulation even if the environment says prepare only (`numParallelProcessesOnCPU="0"`).
+    #[arg(long)]
+    pub solve: bool,
 }
 
 /// `NAME=VALUE` pairs, or the offending argument.
@@ -133,10 +136,13 @@ pub fn main(args: RunArgs) -> i32 {
         eprintln!("msml run: --jobs must be at least 1");
         return EXIT_USAGE;
     }
-    let plan = match checked_plan(&args.file, &args.alphabet, sets, args.exporter.clone(), args.strict) {
+    let mut plan = match checked_plan(&args.file, &args.alphabet, sets, args.exporter.clone(), args.strict) {
         Ok(p) => p,
         Err(code) => return code,
     };
+    if args.solve {
+        plan.environment.solver.request_solve();
+    }
     let mut opts = RunOptions::new(args.out.clone().unwrap_or_else(|| default_out_dir(&args.file)));
     if let Some(j) = args.jobs {
         opts.jobs = j;

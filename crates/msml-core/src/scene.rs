@@ -148,3 +148,56 @@ pub struct Environment {
     /// Simulation steps in file order.
     pub steps: Vec<Step>,
 }
+
+impl SolverSettings {
+    /// Whether the environment asks for the solver input only (`numParallelProcessesOnCPU="0"`): an exporter
+    /// then writes its files (and a run script) without running a solver.
+    pub fn prepare_only(&self) -> bool {
+        self.num_parallel_processes == Some(0)
+    }
+
+    /// Overrides a prepare-only request (`msml run --solve`): afterwards the environment reads as if
+    /// `numParallelProcessesOnCPU` were absent, so an exporter that can solve in-process does. The change is part
+    /// of the environment and hence of the exporter's cache key (a cached prepare-only result is not reused).
+    pub fn request_solve(&mut self) {
+        if self.prepare_only() {
+            self.num_parallel_processes = None;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn settings(n: Option<u32>) -> SolverSettings {
+        SolverSettings {
+            linear_solver: "CG".into(),
+            preconditioner: "SGAUSS_SEIDEL".into(),
+            processing_unit: "CPU".into(),
+            time_integration: "Newmark".into(),
+            damping_rayleigh_mass: 0.5,
+            damping_rayleigh_stiffness: 0.5,
+            mass: "lumped".into(),
+            num_parallel_processes: n,
+            extra: BTreeMap::new(),
+            span: Span::default(),
+        }
+    }
+
+    #[test]
+    fn request_solve_lifts_only_the_prepare_only_request() {
+        let mut s = settings(Some(0));
+        assert!(s.prepare_only());
+        let before = crate::exec::resolve::canonical_environment(&Environment { solver: s.clone(), steps: vec![] });
+        s.request_solve();
+        assert!(!s.prepare_only());
+        assert_eq!(s.num_parallel_processes, None);
+        let after = crate::exec::resolve::canonical_environment(&Environment { solver: s.clone(), steps: vec![] });
+        assert_ne!(before, after, "the override must change the exporter's cache key");
+        // An explicit process count is kept as written.
+        let mut s = settings(Some(4));
+        s.request_solve();
+        assert_eq!(s.num_parallel_processes, Some(4));
+    }
+}

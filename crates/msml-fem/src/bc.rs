@@ -145,8 +145,10 @@ struct Grid {
     lo: [f64; 3],
     h: f64,
     dims: [usize; 3],
-    /// (cell key, item) sorted.
-    cells: Vec<(u64, u32)>,
+    /// Items of cell c: `items[start[c]..start[c + 1]]`, ascending (counting sort, O(n) build, O(1)
+    /// cell lookup).
+    start: Vec<u32>,
+    items: Vec<u32>,
 }
 
 impl Grid {
@@ -174,19 +176,35 @@ impl Grid {
             h *= 1.5;
         }
         let dims = [0, 1, 2].map(|k| ((hi[k] - lo[k]) / h).floor() as usize + 1);
-        let mut g = Grid { lo, h, dims, cells: Vec::new() };
-        for (i, (a, b)) in boxes.iter().enumerate() {
-            let ia = g.cell_of(*a);
-            let ib = g.cell_of(*b);
+        let n_cells = dims[0] * dims[1] * dims[2];
+        let mut g = Grid { lo, h, dims, start: vec![0; n_cells + 1], items: Vec::new() };
+        let ranges: Vec<([usize; 3], [usize; 3])> = boxes.iter().map(|(a, b)| (g.cell_of(*a), g.cell_of(*b))).collect();
+        let for_cells = |(ia, ib): &([usize; 3], [usize; 3]), f: &mut dyn FnMut(usize)| {
             for x in ia[0]..=ib[0] {
                 for y in ia[1]..=ib[1] {
                     for z in ia[2]..=ib[2] {
-                        g.cells.push((g.key([x, y, z]), i as u32));
+                        f((x * dims[1] + y) * dims[2] + z);
                     }
                 }
             }
+        };
+        let mut count = vec![0u32; n_cells + 1];
+        for r in &ranges {
+            for_cells(r, &mut |c| count[c + 1] += 1);
         }
-        g.cells.sort_unstable();
+        for c in 0..n_cells {
+            count[c + 1] += count[c];
+        }
+        g.start.copy_from_slice(&count);
+        let mut items = vec![0u32; count[n_cells] as usize];
+        let mut fill = count;
+        for (i, r) in ranges.iter().enumerate() {
+            for_cells(r, &mut |c| {
+                items[fill[c] as usize] = i as u32;
+                fill[c] += 1;
+            });
+        }
+        g.items = items;
         g
     }
     fn cell_of(&self, p: [f64; 3]) -> [usize; 3] {
@@ -199,24 +217,17 @@ impl Grid {
             }
         })
     }
-    fn key(&self, c: [usize; 3]) -> u64 {
-        ((c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2]) as u64
-    }
     /// Items whose cells overlap the box [p − r, p + r] (may repeat).
     fn visit(&self, p: [f64; 3], r: f64, mut f: impl FnMut(usize)) {
         let a = self.cell_of([p[0] - r, p[1] - r, p[2] - r]);
         let b = self.cell_of([p[0] + r, p[1] + r, p[2] + r]);
         for x in a[0]..=b[0] {
             for y in a[1]..=b[1] {
-                for z in a[2]..=b[2] {
-                    let key = self.key([x, y, z]);
-                    let s = self.cells.partition_point(|e| e.0 < key);
-                    for e in &self.cells[s..] {
-                        if e.0 != key {
-                            break;
-                        }
-                        f(e.1 as usize);
-                    }
+                let row = (x * self.dims[1] + y) * self.dims[2];
+                // Cells (x, y, a[2]..=b[2]) are contiguous.
+                let (s, e) = (self.start[row + a[2]] as usize, self.start[row + b[2] + 1] as usize);
+                for &i in &self.items[s..e] {
+                    f(i as usize);
                 }
             }
         }
@@ -342,10 +353,12 @@ pub struct FacetHit {
 }
 
 /// Closest-point queries on a set of triangles (corner coordinates), e.g. boundary facets in the
-/// current configuration. Built in O(n log n); a query visits the grid cells around the point.
+/// current configuration. Built in O(n) (counting sort into cells); a query visits the grid cells around the
+/// point and skips facets whose bounding box is farther than the best hit so far.
 #[derive(Debug, Clone)]
 pub struct FacetLocator {
     tris: Vec<[[f64; 3]; 3]>,
+    boxes: Vec<([f64; 3], [f64; 3])>,
     grid: Grid,
 }
 
@@ -368,7 +381,7 @@ impl FacetLocator {
             .collect();
         let mean: f64 = boxes.iter().map(|(a, b)| (0..3).map(|k| b[k] - a[k]).fold(0.0, f64::max)).sum::<f64>()
             / boxes.len().max(1) as f64;
-        FacetLocator { grid: Grid::new(&boxes, mean.max(1e-12)), tris }
+        FacetLocator { grid: Grid::new(&boxes, mean.max(1e-12)), tris, boxes }
     }
 
     /// Locator over mesh facets (reference configuration), in the order of `facets`.
@@ -387,7 +400,14 @@ impl FacetLocator {
     /// Closest facet within distance `r` (lowest index on ties), or `None`.
     pub fn closest_within(&self, p: [f64; 3], r: f64) -> Option<FacetHit> {
         let mut best: Option<(f64, usize, [f64; 3])> = None;
+        let r2 = r * r;
         self.grid.visit(p, r, |i| {
+            // Box distance is a lower bound of the triangle distance: skip triangles that cannot win.
+            let (lo, hi) = &self.boxes[i];
+            let bd: f64 = (0..3).map(|k| (lo[k] - p[k]).max(p[k] - hi[k]).max(0.0).powi(2)).sum();
+            if bd > r2 || best.is_some_and(|b| bd > b.0) {
+                return;
+            }
             let t = &self.tris[i];
             let w = closest_point_on_triangle(p, t[0], t[1], t[2]);
             let q = [0, 1, 2].map(|k| w[0] * t[0][k] + w[1] * t[1][k] + w[2] * t[2][k]);

@@ -1,7 +1,7 @@
 //! Penalty contact between two boundary-facet sets (e.g. materials 17 and 18), node-to-segment, two-pass.
 //!
 //! For every node s of set A, the closest point y on the corner triangles of set B (current
-//! configuration) is found with a uniform grid rebuilt each time (O(n log n)). Candidates must face each
+//! configuration) is found with a uniform grid rebuilt each time (O(n)). Candidates must face each
 //! other (nodal normal of A opposed to the facet normal of B) and B facets that contain s are skipped. The
 //! normal gap is g = (x_s − y)·n_B (n_B outward); for g < 0 a penalty energy ½·ε_N·A_s·g² acts, with A_s
 //! the nodal area of s. With fixed closest point and normal the gap is linear in u, g = g_X + Bᵀu, so the

@@ -42,11 +42,12 @@ pub use bc::{
 };
 pub use contact::ContactConfig;
 pub use error::{FemError, RunError};
-pub use linsolve::{CholeskyFactor, LinearSolver, Preconditioner};
+pub use linsolve::{CholeskyFactor, CholeskyFactorF32, LinearSolver, Preconditioner};
 pub use loads::{PointForce, PointTarget, PressureLoad, ProfileShape, TimeProfile, MMHG_TO_KPA};
 pub use mesh::{boundary_faces, ElementOrder, FemMesh, MeshFacet};
 pub use newmark::{NewmarkConstants, RayleighDamping};
 pub use solver::{
     external_load, run, solve_static, Analysis, ContactReport, Problem, RunOptions, RunSummary, StepState,
+    PCG_TOLERANCE,
 };
-pub use sparse::SymCsc;
+pub use sparse::{BlockSym3, SymCsc};

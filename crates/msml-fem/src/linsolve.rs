@@ -2,10 +2,14 @@
 //! gradients with the HiFlow3 preconditioner names.
 
 use crate::sparse::SymCsc;
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky, SymbolicCholeskyRaw,
+    SymmetricOrdering,
+};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::Side;
+use faer::{Conj, Par, Side};
+use std::sync::Arc;
 
 /// Preconditioner for CG, named as in the HiFlow3 scene (`LinearSolver/PreconditionerName`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -71,15 +75,18 @@ pub enum FactorError {
 }
 
 /// Sparse Cholesky factor L Lᵀ of a [`SymCsc`] (only its lower triangle is read).
+///
+/// The symbolic analysis (faer's AMD ordering, supernodal structure) is shared by re-factorisations of the same
+/// pattern. Solves run sequentially (see `solve_par`).
 pub struct CholeskyFactor {
-    symbolic: SymbolicLlt<usize>,
-    llt: Llt<usize, f64>,
+    symbolic: Arc<SymbolicCholesky<usize>>,
+    values: Vec<f64>,
     n: usize,
 }
 
 impl std::fmt::Debug for CholeskyFactor {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "CholeskyFactor(n = {})", self.n)
+        write!(f, "CholeskyFactor(n = {}, stored L entries = {})", self.n, self.values.len())
     }
 }
 
@@ -88,13 +95,41 @@ fn faer_ref(a: &SymCsc) -> SparseColMatRef<'_, usize, f64> {
     SparseColMatRef::new(sym, &a.val)
 }
 
+/// Parallelism of the numeric factorisation: faer's global setting (rayon). The dense supernode kernels
+/// split the output blocks between threads, not the sums, so the factor is the same for any thread count.
+fn factor_par() -> Par {
+    faer::get_global_parallelism()
+}
+
+/// Parallelism of the triangular solves: sequential. faer's rayon variant was 1.6× slower here (the supernodes
+/// are small and the solve is memory bound), and a fixed operation order keeps the result thread-count independent.
+fn solve_par() -> Par {
+    Par::Seq
+}
+
+/// Solves `L Lᵀ x = b` in place with the stored values (f64 or the f32 copy).
+fn llt_solve<T: faer::traits::ComplexField>(symbolic: &SymbolicCholesky<usize>, values: &[T], b: &mut [T]) {
+    let n = b.len();
+    let par = solve_par();
+    let mut buf = MemBuffer::new(symbolic.solve_in_place_scratch::<T>(1, par));
+    let mat = faer::MatMut::from_column_major_slice_mut(b, n, 1);
+    LltRef::<usize, T>::new(symbolic, values).solve_in_place_with_conj(Conj::No, mat, par, MemStack::new(&mut buf));
+}
+
 impl CholeskyFactor {
     /// Symbolic analysis (fill-reducing ordering) and numeric factorisation.
     pub fn factor(a: &SymCsc) -> Result<CholeskyFactor, FactorError> {
         let m = faer_ref(a);
-        let symbolic =
-            SymbolicLlt::try_new(m.symbolic(), Side::Lower).map_err(|e| FactorError::Other(format!("{e:?}")))?;
-        Self::refactor_with(symbolic, a)
+        // faer offers AMD, identity or a custom permutation. A level-structure nested dissection on the node
+        // graph (leaves ordered by AMD) was tried on P0067: 13.7–14.2 M stored entries against AMD's 12.3 M.
+        let symbolic = factorize_symbolic_cholesky(
+            m.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| FactorError::Other(format!("{e:?}")))?;
+        Self::refactor_with(Arc::new(symbolic), a)
     }
 
     /// Numeric factorisation of a matrix with the same pattern as the one analysed before.
@@ -102,26 +137,82 @@ impl CholeskyFactor {
         Self::refactor_with(self.symbolic.clone(), a)
     }
 
-    fn refactor_with(symbolic: SymbolicLlt<usize>, a: &SymCsc) -> Result<CholeskyFactor, FactorError> {
+    fn refactor_with(symbolic: Arc<SymbolicCholesky<usize>>, a: &SymCsc) -> Result<CholeskyFactor, FactorError> {
         let m = faer_ref(a);
-        let llt = Llt::try_new_with_symbolic(symbolic.clone(), m, Side::Lower).map_err(|e| match e {
-            faer::sparse::linalg::LltError::Numeric(
-                faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index },
-            ) => FactorError::NotPositiveDefinite(index),
-            other => FactorError::Other(format!("{other:?}")),
-        })?;
-        Ok(CholeskyFactor { symbolic, llt, n: a.n })
+        let mut values = Vec::new();
+        values.try_reserve_exact(symbolic.len_val()).map_err(|_| FactorError::Other("out of memory".into()))?;
+        values.resize(symbolic.len_val(), 0.0);
+        let par = factor_par();
+        let mut buf = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()))
+            .map_err(|_| FactorError::Other("out of memory".into()))?;
+        symbolic
+            .factorize_numeric_llt(
+                &mut values,
+                m,
+                Side::Lower,
+                Default::default(),
+                par,
+                MemStack::new(&mut buf),
+                Default::default(),
+            )
+            .map_err(|e| match e {
+                faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } => {
+                    FactorError::NotPositiveDefinite(index)
+                }
+            })?;
+        Ok(CholeskyFactor { symbolic, values, n: a.n })
     }
 
     /// Solves A x = b in place.
     pub fn solve_in_place(&self, b: &mut [f64]) {
-        let mat = faer::MatMut::from_column_major_slice_mut(b, self.n, 1);
-        self.llt.solve_in_place(mat);
+        llt_solve(&self.symbolic, &self.values, b);
     }
 
     /// Dimension.
     pub fn dim(&self) -> usize {
         self.n
+    }
+
+    /// Stored entries of L (supernodal storage: dense supernode blocks, so slightly more than nnz(L)).
+    pub fn stored_entries(&self) -> usize {
+        self.values.len()
+    }
+
+    /// Number of supernodes (0 for a simplicial factor).
+    pub fn supernodes(&self) -> usize {
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(s) => s.n_supernodes(),
+            SymbolicCholeskyRaw::Simplicial(_) => 0,
+        }
+    }
+
+    /// A single-precision copy of the factor, for use as a preconditioner only (the solve reads half
+    /// the bytes; the outer f64 iteration restores full accuracy).
+    pub fn to_f32(&self) -> CholeskyFactorF32 {
+        CholeskyFactorF32 { symbolic: self.symbolic.clone(), values: self.values.iter().map(|&v| v as f32).collect() }
+    }
+}
+
+/// Single-precision copy of a [`CholeskyFactor`] (same symbolic structure), applied as z ≈ A⁻¹ r.
+pub struct CholeskyFactorF32 {
+    symbolic: Arc<SymbolicCholesky<usize>>,
+    values: Vec<f32>,
+}
+
+impl std::fmt::Debug for CholeskyFactorF32 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "CholeskyFactorF32(n = {}, stored L entries = {})", self.symbolic.nrows(), self.values.len())
+    }
+}
+
+impl CholeskyFactorF32 {
+    /// z = (L Lᵀ)⁻¹ r computed in f32 (r rounded to f32, result widened to f64).
+    pub fn apply(&self, r: &[f64], z: &mut [f64]) {
+        let mut b: Vec<f32> = r.iter().map(|&v| v as f32).collect();
+        llt_solve(&self.symbolic, &self.values, &mut b);
+        for (zi, bi) in z.iter_mut().zip(&b) {
+            *zi = f64::from(*bi);
+        }
     }
 }
 

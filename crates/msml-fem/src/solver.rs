@@ -9,17 +9,31 @@
 //! K_eff + K_contact (new sparsity pattern) and reused as preconditioner for the following steps.
 //! Each step iterates detection → solve until the active set changes by at most
 //! `ContactConfig::active_set_tolerance` (fraction) or `max_active_set_iterations` is reached.
+//!
+//! Cost per PCG iteration (the P0067 scenario is bound by it, see `docs/benchmarks.md`): the preconditioner
+//! applies a single-precision copy of the factor (the triangular solves are memory bound, f32 halves the bytes;
+//! the outer iteration is f64, so the converged solution is unchanged to the tolerance), and the product uses a
+//! 3×3 node-block copy of the matrix. Active-set iterations whose solution only feeds the next detection are
+//! solved to `RunOptions::active_set_trial_tolerance`; the iterate that is accepted is then continued to the
+//! full tolerance [`PCG_TOLERANCE`] with the same contact terms, so every step's answer meets the same
+//! tolerance as before.
 
 use crate::assembly::{assemble, body_force_load, dot_slice, facet_normal_load, AssembledSystem, Material};
 use crate::bc::{compile_constraints, CompiledConstraints, NodeConstraint, RampSchedule};
 use crate::contact::{detect, ContactConfig, ContactSide, ContactTerm};
 use crate::error::{FemError, RunError};
-use crate::linsolve::{pcg, CholeskyFactor, FactorError, LinearSolver, PreconditionerOp};
+use crate::linsolve::{pcg, CholeskyFactor, CholeskyFactorF32, FactorError, LinearSolver, PreconditionerOp};
 use crate::loads::{PointForce, PointTarget, PressureLoad};
 use crate::mesh::FemMesh;
 use crate::newmark::{NewmarkConstants, RayleighDamping};
-use crate::sparse::SymCsc;
+use crate::sparse::{BlockSym3, SymCsc};
 use std::time::Instant;
+
+/// A contact term on the free dofs: stiffness k and the (free dof, coefficient) pairs of its gap vector b.
+type ReducedTerm = (f64, Vec<(usize, f64)>);
+
+/// Relative residual ‖b − A x‖ ≤ tol·‖b‖ of the PCG on the contact system preconditioned with the stored factor.
+pub const PCG_TOLERANCE: f64 = 1e-9;
 
 /// Everything that defines the boundary-value problem.
 #[derive(Debug, Clone)]
@@ -99,6 +113,11 @@ pub struct RunOptions {
     pub initial_velocity: Option<Vec<[f64; 3]>>,
     /// With Cholesky and contact: re-factor when PCG needs more iterations than this.
     pub refactor_after_iterations: usize,
+    /// With Cholesky and contact: relative tolerance of the active-set iterations that may not be the final
+    /// one (their solution only feeds the next contact detection); the accepted iterate is always continued to
+    /// [`PCG_TOLERANCE`]. Values ≤ [`PCG_TOLERANCE`] solve every iteration fully. Default 1e-6 (on P0067 the
+    /// trial displacements then differ from the full solve by < 0.5 µm).
+    pub active_set_trial_tolerance: f64,
 }
 
 impl Default for RunOptions {
@@ -109,6 +128,7 @@ impl Default for RunOptions {
             initial_displacement: None,
             initial_velocity: None,
             refactor_after_iterations: 12,
+            active_set_trial_tolerance: 1e-6,
         }
     }
 }
@@ -177,6 +197,8 @@ pub struct RunSummary {
     pub stepping_seconds: f64,
     /// Identical duplicate constraints that were merged.
     pub merged_duplicate_constraints: usize,
+    /// Stored entries of the last system factor L (supernodal blocks; 0 without a factor).
+    pub factor_entries: usize,
 }
 
 fn to_nodes(u: &[f64]) -> Vec<[f64; 3]> {
@@ -188,7 +210,11 @@ struct ReducedSystem {
     free_map: Vec<Option<usize>>,
     free: Vec<usize>,
     a_ff: SymCsc,
+    /// Block copy of `a_ff` for the PCG products (when its pattern is made of node blocks).
+    a_ff_blocks: Option<BlockSym3>,
     factor: Option<CholeskyFactor>,
+    /// Single-precision copy of `factor`, the PCG preconditioner (half the bytes per triangular solve).
+    factor_f32: Option<CholeskyFactorF32>,
     factor_has_contact: bool,
     precond: Option<PreconditionerOp>,
 }
@@ -202,6 +228,7 @@ struct Engine<'p> {
     reduced: Option<(Vec<bool>, ReducedSystem)>,
     factorisations: usize,
     factor_seconds: f64,
+    factor_entries: usize,
     linear_iterations: usize,
     tol: f64,
 }
@@ -253,7 +280,19 @@ impl<'p> Engine<'p> {
             LinearSolver::Cholesky => (None, None),
             LinearSolver::Cg { preconditioner, .. } => (None, Some(PreconditionerOp::new(*preconditioner, &a_ff))),
         };
-        self.reduced = Some((mask, ReducedSystem { free_map, free, a_ff, factor, factor_has_contact: false, precond }));
+        self.reduced = Some((
+            mask,
+            ReducedSystem {
+                free_map,
+                free,
+                a_ff_blocks: if self.problem.contact.is_some() { BlockSym3::from_sym(&a_ff) } else { None },
+                a_ff,
+                factor,
+                factor_f32: None,
+                factor_has_contact: false,
+                precond,
+            },
+        ));
         Ok(())
     }
 
@@ -303,13 +342,21 @@ impl<'p> Engine<'p> {
         let mut iterations = 0;
         let mut report = ContactReport::default();
         let (Some(cfg), Some(sides)) = (self.problem.contact.clone(), self.sides.take()) else {
-            iterations += self.solve_linear(&b, &mut x, &[], step)?;
+            iterations += self.solve_linear(&b, &mut x, &[], step, None)?;
             return Ok((assemble_full(&x), iterations, report));
         };
         let reference = self.problem.mesh.nodes();
         let mut prev_active: Option<Vec<(u8, usize)>> = None;
         let mut last_terms: Vec<ContactTerm> = Vec::new();
         let mut result = Ok(());
+        // Trial tolerance of the active-set iterations that may not be final (factor-preconditioned PCG only:
+        // the CG solver keeps the scene's tolerances).
+        let trial = self.options.active_set_trial_tolerance;
+        let loose_tol = match self.options.linear_solver {
+            LinearSolver::Cholesky if trial > PCG_TOLERANCE => Some(trial),
+            _ => None,
+        };
+        let mut last_loose: Option<(Vec<f64>, Vec<ReducedTerm>)> = None;
         for it in 0..cfg.max_active_set_iterations.max(1) {
             let u = assemble_full(&x);
             let cur: Vec<[f64; 3]> =
@@ -354,14 +401,23 @@ impl<'p> Engine<'p> {
                 }
                 reduced_terms.push((t.k, rt));
             }
-            match self.solve_linear(&bc, &mut x, &reduced_terms, step) {
+            // Only the last allowed iteration is known to be final beforehand; the others may be loose.
+            let loose = loose_tol.filter(|_| it + 1 < cfg.max_active_set_iterations.max(1));
+            match self.solve_linear(&bc, &mut x, &reduced_terms, step, loose) {
                 Ok(k) => iterations += k,
                 Err(e) => {
                     result = Err(e);
                     break;
                 }
             }
+            last_loose = if loose.is_some() { Some((bc, reduced_terms)) } else { None };
             prev_active = Some(active);
+        }
+        if let (Ok(()), Some((bc, terms))) = (&result, last_loose.take()) {
+            match self.solve_linear(&bc, &mut x, &terms, step, None) {
+                Ok(k) => iterations += k,
+                Err(e) => result = Err(e),
+            }
         }
         // Contact statistics with the terms of the last solve (the ones the equilibrium used).
         if result.is_ok() {
@@ -399,12 +455,18 @@ impl<'p> Engine<'p> {
         x: &mut [f64],
         terms: &[(f64, Vec<(usize, f64)>)],
         step: usize,
+        loose: Option<f64>,
     ) -> Result<usize, FemError> {
         let solver = self.options.linear_solver.clone();
         let refactor_after = self.options.refactor_after_iterations;
+        // The f32 preconditioner copy is only used by the PCG on contact systems.
+        let has_contact_model = self.problem.contact.is_some();
         let red = &self.reduced.as_ref().unwrap().1;
         let op = |v: &[f64], out: &mut [f64]| {
-            red.a_ff.mul_vec(v, out);
+            match &red.a_ff_blocks {
+                Some(b) => b.mul_vec(v, out),
+                None => red.a_ff.mul_vec(v, out),
+            }
             for (k, t) in terms {
                 let s: f64 = t.iter().map(|(i, b)| b * v[*i]).sum();
                 for (i, b) in t {
@@ -420,7 +482,9 @@ impl<'p> Engine<'p> {
                     let nf = self.factor(&a, step)?;
                     x.copy_from_slice(rhs);
                     nf.solve_in_place(x);
+                    self.factor_entries = nf.stored_entries();
                     let red = &mut self.reduced.as_mut().unwrap().1;
+                    red.factor_f32 = has_contact_model.then(|| nf.to_f32());
                     red.factor = Some(nf);
                     red.factor_has_contact = !terms.is_empty();
                     return Ok(0);
@@ -432,15 +496,18 @@ impl<'p> Engine<'p> {
                 }
                 let out = pcg(
                     &op,
-                    |r: &[f64], z: &mut [f64]| {
-                        z.copy_from_slice(r);
-                        f.solve_in_place(z);
+                    |r: &[f64], z: &mut [f64]| match &red.factor_f32 {
+                        Some(f32) => f32.apply(r, z),
+                        None => {
+                            z.copy_from_slice(r);
+                            f.solve_in_place(z);
+                        }
                     },
                     rhs,
                     x,
                     4 * refactor_after.max(1),
                     1e-300,
-                    1e-9,
+                    loose.unwrap_or(PCG_TOLERANCE),
                 );
                 self.linear_iterations += out.iterations;
                 if out.converged && out.iterations <= refactor_after {
@@ -455,7 +522,9 @@ impl<'p> Engine<'p> {
                     x.copy_from_slice(rhs);
                     nf.solve_in_place(x);
                 }
+                self.factor_entries = nf.stored_entries();
                 let red = &mut self.reduced.as_mut().unwrap().1;
+                red.factor_f32 = has_contact_model.then(|| nf.to_f32());
                 red.factor = Some(nf);
                 red.factor_has_contact = has_contact;
                 Ok(out.iterations)
@@ -703,6 +772,7 @@ pub fn run<E: std::error::Error + 'static>(
         reduced: None,
         factorisations: 0,
         factor_seconds: 0.0,
+        factor_entries: 0,
         linear_iterations: 0,
         tol: 1e-9 * dt,
     };
@@ -818,6 +888,11 @@ pub fn run<E: std::error::Error + 'static>(
             }
             on_progress(0, *steps);
             let mut tmp1 = vec![0.0; n];
+            // Block copies of M and K for the history product (half the bytes of the scalar layout).
+            let history_blocks = match (BlockSym3::from_sym(&mass), BlockSym3::from_sym(&stiffness)) {
+                (Some(mb), Some(kb)) if mb.same_pattern(&kb) => Some((mb, kb)),
+                _ => None,
+            };
             for step in 1..=*steps {
                 let t = step as f64 * dt;
                 let mask = eng.active_mask(t);
@@ -827,7 +902,10 @@ pub fn run<E: std::error::Error + 'static>(
                 // R = F + M(hm + df·α·hc) + df·β·K hc
                 let mh: Vec<f64> = hm.iter().zip(&hc).map(|(m, c)| m + df * al * c).collect();
                 let kh: Vec<f64> = hc.iter().map(|x| df * be * x).collect();
-                mass.mul_vec_pair(&mh, &stiffness, &kh, &mut tmp1);
+                match &history_blocks {
+                    Some((mb, kb)) => mb.mul_vec_pair(&mh, kb, &kh, &mut tmp1),
+                    None => mass.mul_vec_pair(&mh, &stiffness, &kh, &mut tmp1),
+                }
                 let f = loads.at(problem, t);
                 let rhs: Vec<f64> = (0..n).map(|i| f[i] + tmp1[i]).collect();
                 // Warm start from the previous displacement (a Newmark predictor u + Δt v + Δt²/2 a was
@@ -853,6 +931,7 @@ pub fn run<E: std::error::Error + 'static>(
         factorisation_seconds: eng.factor_seconds,
         stepping_seconds,
         merged_duplicate_constraints: merged,
+        factor_entries: eng.factor_entries,
     })
 }
 

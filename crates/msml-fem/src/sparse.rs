@@ -220,3 +220,110 @@ impl SymCsc {
         SymCsc { n: self.n, col_ptr, row_idx, val }
     }
 }
+
+/// A [`SymCsc`] whose pattern consists of full 3×3 node blocks, stored block-wise (one index per block):
+/// the product reads about half the bytes of the scalar layout, which matters because the PCG iteration
+/// on the contact system is memory bound.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BlockSym3 {
+    n_nodes: usize,
+    /// Block column pointers (`n_nodes + 1`).
+    block_ptr: Vec<usize>,
+    /// Block row (node) index per block.
+    block_row: Vec<u32>,
+    /// 9 values per block: `val[9·b + 3·c + r] = A[3·I + r, 3·J + c]` for block b = (I, J).
+    val: Vec<f64>,
+}
+
+impl BlockSym3 {
+    /// Block copy of `a`, or `None` when its pattern is not made of full node blocks (e.g. after
+    /// eliminating single components of a node).
+    pub fn from_sym(a: &SymCsc) -> Option<BlockSym3> {
+        if a.n % 3 != 0 || a.n / 3 > u32::MAX as usize {
+            return None;
+        }
+        let n_nodes = a.n / 3;
+        let mut block_ptr = Vec::with_capacity(n_nodes + 1);
+        block_ptr.push(0);
+        let mut block_row = Vec::with_capacity(a.nnz() / 9);
+        let mut val = Vec::with_capacity(a.nnz());
+        for j in 0..n_nodes {
+            let cols = [3 * j, 3 * j + 1, 3 * j + 2];
+            let rows0 = &a.row_idx[a.col_ptr[cols[0]]..a.col_ptr[cols[0] + 1]];
+            if rows0.len() % 3 != 0 {
+                return None;
+            }
+            for &c in &cols[1..] {
+                if a.row_idx[a.col_ptr[c]..a.col_ptr[c + 1]] != *rows0 {
+                    return None;
+                }
+            }
+            for (q, t) in rows0.chunks_exact(3).enumerate() {
+                if t[0] % 3 != 0 || t[1] != t[0] + 1 || t[2] != t[0] + 2 {
+                    return None;
+                }
+                block_row.push((t[0] / 3) as u32);
+                for &c in &cols {
+                    let base = a.col_ptr[c] + 3 * q;
+                    val.extend_from_slice(&a.val[base..base + 3]);
+                }
+            }
+            block_ptr.push(block_row.len());
+        }
+        Some(BlockSym3 { n_nodes, block_ptr, block_row, val })
+    }
+
+    /// Dimension (dofs).
+    pub fn dim(&self) -> usize {
+        3 * self.n_nodes
+    }
+
+    /// `y = A x + B z` for a block matrix `B` with the same pattern (one pass over both).
+    pub fn mul_vec_pair(&self, x: &[f64], b: &BlockSym3, z: &[f64], y: &mut [f64]) {
+        debug_assert!(self.block_row == b.block_row && self.block_ptr == b.block_ptr);
+        let f = |(j, yj): (usize, &mut [f64])| {
+            let mut s = [0.0; 3];
+            for k in self.block_ptr[j]..self.block_ptr[j + 1] {
+                let i = 3 * self.block_row[k] as usize;
+                let (va, vb) = (&self.val[9 * k..9 * k + 9], &b.val[9 * k..9 * k + 9]);
+                let (xi, zi) = ([x[i], x[i + 1], x[i + 2]], [z[i], z[i + 1], z[i + 2]]);
+                for c in 0..3 {
+                    s[c] += va[3 * c] * xi[0] + va[3 * c + 1] * xi[1] + va[3 * c + 2] * xi[2];
+                    s[c] += vb[3 * c] * zi[0] + vb[3 * c + 1] * zi[1] + vb[3 * c + 2] * zi[2];
+                }
+            }
+            yj.copy_from_slice(&s);
+        };
+        if self.n_nodes > 7_000 {
+            y.par_chunks_mut(3).enumerate().with_min_len(1024).for_each(f);
+        } else {
+            y.chunks_mut(3).enumerate().for_each(f);
+        }
+    }
+
+    /// Whether `other` has the same block pattern (so [`BlockSym3::mul_vec_pair`] applies).
+    pub fn same_pattern(&self, other: &BlockSym3) -> bool {
+        self.block_ptr == other.block_ptr && self.block_row == other.block_row
+    }
+
+    /// `y = A x` (parallel over node rows, fixed summation order per row: deterministic).
+    pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+        let f = |(j, yj): (usize, &mut [f64])| {
+            let mut s = [0.0; 3];
+            for b in self.block_ptr[j]..self.block_ptr[j + 1] {
+                let i = 3 * self.block_row[b] as usize;
+                let v = &self.val[9 * b..9 * b + 9];
+                let xi = [x[i], x[i + 1], x[i + 2]];
+                for c in 0..3 {
+                    s[c] += v[3 * c] * xi[0] + v[3 * c + 1] * xi[1] + v[3 * c + 2] * xi[2];
+                }
+            }
+            yj.copy_from_slice(&s);
+        };
+        if self.n_nodes > 7_000 {
+            y.par_chunks_mut(3).enumerate().with_min_len(1024).for_each(f);
+        } else {
+            y.chunks_mut(3).enumerate().for_each(f);
+        }
+    }
+}

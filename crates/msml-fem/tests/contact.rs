@@ -227,3 +227,68 @@ fn dynamic_contact_reuses_the_factor() {
     assert!((area - 1.0).abs() < 1e-9 && (force - 10.0).abs() < 1e-6, "{area} {force}");
     assert!(s.factorisations <= 3, "{} factorisations", s.factorisations);
 }
+
+/// Dynamic impact of the upper block on the lower one (held at its base by whole-node constraints, so the PCG
+/// product runs on the node-block matrix), solved twice: every active-set iteration to the full tolerance, and
+/// with trial solves for the iterations that may not be final (the default). The accepted solution of every step
+/// meets the same tolerance, so both runs agree to solver accuracy and report the same contact.
+#[test]
+fn trial_active_set_solves_keep_the_answer() {
+    let (nodes, tets, facets) = two_blocks(4, 5, 0.02);
+    let mesh = FemMesh::new_p1(&nodes, &tets, &facets).unwrap();
+    let mut problem = Problem::new(mesh, Material::from_young_poisson(1000.0, 0.3, 1.0));
+    for (i, x) in problem.mesh.nodes().iter().enumerate() {
+        if x[2].abs() < 1e-9 {
+            problem.constraints.push(NodeConstraint::fixed(i));
+        }
+    }
+    problem.pressures.push(PressureLoad { materials: vec![20], profile: TimeProfile::constant(200.0) });
+    problem.contact = Some(ContactConfig::new(vec![17], vec![18], 1e5, 0.2));
+    let analysis = Analysis::Dynamic {
+        dt: 0.01,
+        steps: 12,
+        damping: RayleighDamping { alpha: 0.0, beta: 0.01, factor: 1.0 },
+        lumped_mass: false,
+    };
+    let go = |trial: f64| {
+        let mut reports = Vec::new();
+        let opts = RunOptions { active_set_trial_tolerance: trial, ..Default::default() };
+        let s = run(
+            &problem,
+            &analysis,
+            &opts,
+            |st: &StepState| {
+                reports.push(st.contact);
+                Ok::<(), std::io::Error>(())
+            },
+            |_, _| {},
+        )
+        .unwrap();
+        (s, reports)
+    };
+    let (full, rep_full) = go(0.0);
+    let (trial, rep_trial) = go(1e-6);
+    let scale = full.displacement.iter().flatten().map(|v| v.abs()).fold(0.0, f64::max);
+    let diff = full
+        .displacement
+        .iter()
+        .flatten()
+        .zip(trial.displacement.iter().flatten())
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "impact: full {} PCG its, trial {} PCG its; max |Δu| {diff:e} of {scale:e}; active terms {:?}",
+        full.linear_iterations,
+        trial.linear_iterations,
+        rep_trial.iter().map(|r| r.active_terms).collect::<Vec<_>>()
+    );
+    assert!(scale > 0.02, "the blocks close the gap: max |u| {scale}");
+    assert!(rep_full.iter().map(|r| r.iterations).max().unwrap() >= 2, "several active-set iterations occur");
+    assert!(rep_full.iter().any(|r| r.active_terms > 0));
+    assert!(diff <= 1e-6 * scale, "max |Δu| {diff:e}");
+    for (a, b) in rep_full.iter().zip(&rep_trial) {
+        assert_eq!(a.active_terms, b.active_terms);
+        assert!((a.normal_force - b.normal_force).abs() <= 1e-5 * a.normal_force.abs().max(1e-9));
+    }
+    assert!(trial.linear_iterations <= full.linear_iterations);
+}

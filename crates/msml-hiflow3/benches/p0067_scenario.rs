@@ -123,8 +123,10 @@ fn main() {
     );
     println!("  assembly                    {:8.2} s", out.assembly_seconds);
     println!(
-        "  factorisations              {:8.2} s ({} factorisations)",
-        out.factorisation_seconds, out.factorisations
+        "  factorisations              {:8.2} s ({} factorisations, stored entries of L {:.2} M)",
+        out.factorisation_seconds,
+        out.factorisations,
+        out.factor_entries as f64 * 1e-6
     );
     println!(
         "  time loop w/o factorisation {:8.2} s = {:.1} ms/step; {} PCG iterations ({:.1}/step)",
@@ -148,6 +150,11 @@ fn main() {
             s.solver_iterations.unwrap_or(0)
         );
     }
+
+    // Fingerprint of the whole series, to compare runs (thread counts, repeated runs) digit for digit.
+    let sum_u: f64 = side.steps.iter().filter_map(|s| s.max_displacement_mm).sum();
+    let sum_a: f64 = side.steps.iter().filter_map(|s| s.contact_area_mm2).sum();
+    println!("  series fingerprint: Σ max|u| = {sum_u:.15e} mm, Σ contact area = {sum_a:.15e} mm²");
 
     // Ring-suture hold: after the 1 s ramp the suture nodes carry exactly the BC displacements.
     let bc = BcData::read(&dir.path().join("bcdata.xml")).unwrap();

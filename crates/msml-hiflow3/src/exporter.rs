@@ -1,7 +1,8 @@
 //! The `hiflow3` exporter (alias `mitral`, the MVR dialect): scene + environment → HiFlow3 scene XML, BC data XML
-//! per step and the mesh reference; then, unless `numParallelProcessesOnCPU="0"` (prepare only), the in-process
-//! solver ([`crate::solve`]) whose result series becomes the value of every scene output id (streamed while it is
-//! being written).
+//! per step and the mesh reference; then, unless `numParallelProcessesOnCPU="0"` (prepare only; `msml run --solve`
+//! lifts it through [`msml_core::scene::SolverSettings::request_solve`]), the in-process solver
+//! ([`crate::solve`]) whose result series becomes the value of every scene output id (streamed while it is being
+//! written).
 //!
 //! Environment extensions: any solver attribute `hf3_<Key>` sets the scene key `<Key>` (e.g.
 //! `hf3_ChordaePullStrength="60"`, `hf3_NeumannMaterial1Pressure="5"`, `hf3_SolverName="Direct"`);
@@ -369,12 +370,12 @@ impl Exporter for Hiflow3Exporter {
         let staged = ctx.task.side_file(&scene_name)?;
         std::fs::write(&staged, hf.to_xml()).map_err(|e| OperatorError::file(&staged, e))?;
 
-        let prepare_only = s.num_parallel_processes == Some(0);
+        let prepare_only = s.prepare_only();
         let index = series_index_path(&hf, &out_dir)?;
         let output_ids: Vec<String> = obj.outputs.iter().map(|o| o.id.clone()).collect();
         if prepare_only {
             let script = ctx.task.side_file("Hf3Esim_Command_for_Exec.sh")?;
-            std::fs::write(&script, format!("#!/bin/sh\n# Run the prepared simulation (written by msml; numParallelProcessesOnCPU=0).\ncd \"$(dirname \"$0\")\" && msml solve {scene_name}\n"))
+            std::fs::write(&script, format!("#!/bin/sh\n# Run the prepared simulation (written by msml; numParallelProcessesOnCPU=0; `msml run --solve` runs it in-process).\ncd \"$(dirname \"$0\")\" && msml solve {scene_name}\n"))
                 .map_err(|e| OperatorError::file(&script, e))?;
             ctx.task.info(&format!("prepared {scene_name} (numParallelProcessesOnCPU=0: not running the solver)"));
             for id in output_ids {

@@ -129,6 +129,8 @@ pub struct SolveOutcome {
     pub factorisation_seconds: f64,
     /// Wall time of the time loop without factorisations (solves, contact search, output) \[s\].
     pub stepping_seconds: f64,
+    /// Stored entries of the system's Cholesky factor L (0 for the iterative solver).
+    pub factor_entries: usize,
 }
 
 /// A relative path that stays inside its base folder.
@@ -545,5 +547,6 @@ pub fn solve(
         assembly_seconds: summary.assembly_seconds,
         factorisation_seconds: summary.factorisation_seconds,
         stepping_seconds: summary.stepping_seconds,
+        factor_entries: summary.factor_entries,
     })
 }

@@ -366,3 +366,60 @@ fn declared_features_cover_the_shared_pipeline() {
     ));
     assert!(!supports(&set, &Feature::Enum(EnumKind::ProcessingUnit, "GPU".into())));
 }
+
+/// `msml run --solve` lifts the pipeline's prepare-only request (`numParallelProcessesOnCPU="0"`) through
+/// `SolverSettings::request_solve`: the same scene then runs the in-process solver and every output id becomes the
+/// result series. Short run (4 steps, output every 2) on the reference mesh with the reference BC data.
+#[test]
+fn request_solve_runs_the_prepare_only_pipeline_in_process() {
+    let bc = reference_bc();
+    let mut env = pipeline_environment();
+    env.steps[0].iterations = 4;
+    env.steps[0].output_every = 2;
+
+    // As written: prepare only, empty series, a run script.
+    let (dir, mesh) = out_dir_with_mesh();
+    let prepared = export("mitral", &pipeline_scene(&mesh, &bc), &env, dir).unwrap();
+    assert_eq!(prepared.outputs.get("mitralvalve_disp"), Some(&Value::Series(Vec::new())));
+    assert!(prepared.dir.path().join("Hf3Esim_Command_for_Exec.sh").exists());
+
+    env.solver.request_solve();
+    let (dir, mesh) = out_dir_with_mesh();
+    let solved = export("mitral", &pipeline_scene(&mesh, &bc), &env, dir).unwrap();
+    assert!(!solved.dir.path().join("Hf3Esim_Command_for_Exec.sh").exists());
+    let Some(Value::File(index)) = solved.outputs.get("mitralvalve_disp") else {
+        panic!("expected the series index as output, got {:?}", solved.outputs);
+    };
+    let side = msml_geom::series::SeriesIndex::read(&msml_geom::series::SeriesIndex::sidecar_path(index)).unwrap();
+    assert!(side.complete);
+    assert_eq!(side.steps.iter().map(|s| s.step).collect::<Vec<_>>(), vec![0, 2, 4]);
+    let (hf, _) = Hf3Scene::read(&solved.dir.path().join(format!("{NAMEBASE}_mitralvalve_hf3.xml"))).unwrap();
+    assert_eq!(hf.num_para_proc_cpu, 1, "the in-process solve runs as one process");
+
+    // The ring sutures follow the 1 s ramp exactly: u = (t / 1 s)·d at t = 0.1 and 0.2 s.
+    let grid =
+        |s: &msml_geom::series::SeriesStep| msml_geom::io::read_grid(&index.parent().unwrap().join(&s.file)).unwrap();
+    let g0 = grid(&side.steps[0]);
+    let nodes: Vec<[f64; 3]> = g0.points.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let tets: Vec<[usize; 4]> = (0..g0.num_cells())
+        .map(|c| {
+            let n = g0.cell(c);
+            [n[0] as usize, n[1] as usize, n[2] as usize, n[3] as usize]
+        })
+        .collect();
+    let fem = msml_fem::FemMesh::new_p1(&nodes, &tets, &[]).unwrap();
+    let (sutures, _) = msml_hiflow3::solve::suture_nodes(&fem, &bc.displaced);
+    assert_eq!(sutures.len(), 34);
+    for s in &side.steps[1..] {
+        let g = grid(s);
+        let u = ["u0", "u1", "u2"].map(|k| g.point_data.get(k).unwrap());
+        for &(n, d) in &sutures {
+            for k in 0..3 {
+                let got = u[k].values.get_f64(n);
+                assert!((got - s.time * d[k]).abs() < 1e-9, "step {} node {n}: {got} vs {}", s.step, s.time * d[k]);
+            }
+        }
+        let umax = s.max_displacement_mm.unwrap();
+        assert!(umax.is_finite() && umax > 0.0, "step {}: max |u| {umax}", s.step);
+    }
+}
