@@ -296,12 +296,9 @@ fn original_pipeline_file_runs_unchanged_then_with_solve_then_our_p0067_scene_so
     assert!(o.status.success(), "{}", text(&o));
     let m = manifest(&solved);
     let ran: Vec<&str> = m.tasks.iter().filter(|t| t.status == TaskStatus::Ran).map(|t| t.id.as_str()).collect();
-    assert!(ran.contains(&"hiflow3"), "the exporter runs again: {ran:?}");
-    for id in
-        ["aSurfaceToVoxelsOperator", "aVoxelToContourOperator", "aVolumeMesher", "aVtuToHf3inpIncMVmatIDsProducer"]
-    {
-        assert_eq!(m.task(id).unwrap().status, TaskStatus::Cached, "{id} comes from the cache");
-    }
+    // Exactly the exporter: every other task comes from the cache into this new folder — including the analytics,
+    // whose NaN metrics (the original file gives it the landmark-free tet mesh) once made its record unreadable.
+    assert_eq!(ran, ["hiflow3"], "only the exporter runs again");
     assert!(!solved.join("Hf3Esim_Command_for_Exec.sh").exists());
     check_solved_pipeline(&solved, &bcdata);
 

@@ -521,4 +521,37 @@ mod tests {
         std::fs::remove_file(&f).unwrap();
         assert!(!store.materialise(&rec, out.path(), &memo));
     }
+
+    /// Analytics on a surface without landmarks yield NaN metrics: their record must still load (it did not when
+    /// NaN was written as JSON `null`, so the task reran on every run).
+    #[test]
+    fn records_with_non_finite_outputs_load_back() {
+        let out = tempfile::tempdir().unwrap();
+        let store = CacheStore::open(out.path().join(".msml-cache")).unwrap();
+        let rec = CacheRecord {
+            format: CACHE_FORMAT.into(),
+            key: "nan".into(),
+            task_id: "t".into(),
+            operator: "op".into(),
+            version: "1".into(),
+            outputs: [
+                ("perimeter".to_string(), Value::Float(f64::NAN)),
+                ("list".to_string(), Value::ListF(vec![1.5, f64::INFINITY, f64::NEG_INFINITY, f64::NAN])),
+            ]
+            .into(),
+            files: vec![],
+        };
+        store.store(&rec, out.path()).unwrap();
+        let back = store.load("nan").expect("the record loads");
+        let Some(Value::Float(p)) = back.outputs.get("perimeter") else { panic!("{back:?}") };
+        assert!(p.is_nan());
+        let Some(Value::ListF(l)) = back.outputs.get("list") else { panic!("{back:?}") };
+        assert_eq!(l[..3], [1.5, f64::INFINITY, f64::NEG_INFINITY]);
+        assert!(l[3].is_nan());
+        // Distinct non-finite values give distinct canonical values (cache keys).
+        let memo = DigestMemo::default();
+        let key = |v: &Value| canonical_value(v, out.path(), &memo).unwrap();
+        assert_ne!(key(&Value::Float(f64::NAN)), key(&Value::Float(f64::INFINITY)));
+        assert_eq!(key(&Value::Float(2.0)), serde_json::json!({"type": "Float", "value": 2.0}));
+    }
 }
