@@ -262,3 +262,21 @@ fn random_mutations_never_panic() {
     assert!(outcomes.len() >= 6, "too few distinct error kinds: {outcomes:?}");
     println!("mutation outcomes: {outcomes:?}");
 }
+
+/// Inputs cargo-fuzz found (`fuzz/run.sh`): each must be an error, not a panic (with overflow checks, as in the
+/// fuzz and debug builds, the UCD data-section header `18446744073709551615` overflowed `count + 1`).
+#[test]
+fn fuzzer_found_inputs_are_errors() {
+    let cases: [(&[u8], Format); 2] = [
+        (b"000 000000000000000000000 \t041\n00000000000000000018446744073709551615", Format::Inp),
+        (b"0 0 1 0 0\n2 18446744073709551615 18446744073709551615\n", Format::Inp),
+    ];
+    for (bytes, format) in cases {
+        let res = std::panic::catch_unwind(|| io::read_from_bytes(bytes, format));
+        match res {
+            Ok(Err(e)) => assert!(e.to_string().starts_with("<memory>"), "{e}"),
+            Ok(Ok(_)) => panic!("{:?} read without error", String::from_utf8_lossy(bytes)),
+            Err(_) => panic!("{:?} panicked", String::from_utf8_lossy(bytes)),
+        }
+    }
+}

@@ -433,6 +433,10 @@ pub fn parse(bytes: &[u8], path: &Path, opts: &InpReadOptions) -> Result<UcdMesh
     Ok(m)
 }
 
+/// Largest number of values a data section may hold (entities × values per entity): 2³⁰ doubles = 8 GiB, far
+/// above any mesh msml handles, so that a corrupt count is an error instead of an allocation failure.
+const MAX_DATA_VALUES: usize = 1 << 30;
+
 /// A UCD data section: `<ncomp> <size_1> … <size_ncomp>`, `ncomp` label lines, then one row per entity.
 fn read_data_section(
     ls: &mut Lines<'_>,
@@ -448,8 +452,13 @@ fn read_data_section(
         .split_ascii_whitespace()
         .map(|t| t.parse::<usize>().map_err(|_| perr(ln, format!("data section header '{l}' is not a list of counts"))))
         .collect::<Result<_, _>>()?;
-    if f.is_empty() || f.len() != f[0] + 1 || f[1..].iter().sum::<usize>() != nvalues || f[1..].contains(&0) {
+    // Checked arithmetic: the counts come from the file (a fuzzer found `18446744073709551615`).
+    let total = f.get(1..).and_then(|s| s.iter().try_fold(0usize, |a, &b| a.checked_add(b)));
+    if f.is_empty() || f[0].checked_add(1) != Some(f.len()) || total != Some(nvalues) || f[1..].contains(&0) {
         return Err(perr(ln, format!("data section header '{l}' does not describe {nvalues} values per entity")));
+    }
+    if nentities.checked_mul(nvalues).is_none_or(|n| n > MAX_DATA_VALUES) {
+        return Err(perr(ln, format!("data section of {nentities} entities × {nvalues} values is implausibly large")));
     }
     let sizes = &f[1..];
     let mut names = Vec::new();

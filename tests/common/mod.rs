@@ -1,0 +1,53 @@
+//! Checks shared by the end-to-end tests.
+
+use std::path::Path;
+
+/// The 400-step P0067 series of a solved HiFlow3 scene (the shared pipeline run with `--solve`, or the reference
+/// scene through `msml solve`): 81 result files (VisPerXTs 5), the ring sutures carry exactly the BC data
+/// displacements (ramped over the first second), finite displacements everywhere, and a reported coaptation
+/// (contact) area.
+pub fn check_solved_series(scene: &Path, bcdata: &msml_hiflow3::bcdata::BcData) {
+    let out = scene.parent().unwrap();
+    let (hf, _) = msml_hiflow3::scene::Hf3Scene::read(scene).unwrap();
+    assert_eq!((hf.max_time_step_its, hf.vis_per_x_ts), (400, 5));
+    let pvd = msml_hiflow3::solve::series_index_path(&hf, out).unwrap();
+    let side = msml_geom::series::SeriesIndex::read(&msml_geom::series::SeriesIndex::sidecar_path(&pvd)).unwrap();
+    assert!(side.complete);
+    assert_eq!(side.steps.len(), 81);
+    assert!(side.steps.iter().enumerate().all(|(i, s)| s.step as usize == 5 * i), "steps 0, 5, …, 400");
+    let file = |s: &msml_geom::series::SeriesStep| pvd.parent().unwrap().join(&s.file);
+    assert!(side.steps.iter().all(|s| file(s).exists()));
+    let g0 = msml_geom::io::read_grid(&file(&side.steps[0])).unwrap();
+    let nodes: Vec<[f64; 3]> = g0.points.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let tets: Vec<[usize; 4]> = (0..g0.num_cells())
+        .map(|c| {
+            let n = g0.cell(c);
+            [n[0] as usize, n[1] as usize, n[2] as usize, n[3] as usize]
+        })
+        .collect();
+    let fem = msml_fem::FemMesh::new_p1(&nodes, &tets, &[]).unwrap();
+    let (sutures, _) = msml_hiflow3::solve::suture_nodes(&fem, &bcdata.displaced);
+    assert!(!sutures.is_empty());
+    // Sutures at t = 0.5, 1, 10, 20 s; every value finite in those files.
+    for s in side.steps.iter().filter(|s| [10, 20, 200, 400].contains(&s.step)) {
+        let g = msml_geom::io::read_grid(&file(s)).unwrap();
+        let u = ["u0", "u1", "u2"].map(|k| g.point_data.get(k).unwrap());
+        let ramp = s.time.min(1.0);
+        for &(n, d) in &sutures {
+            for k in 0..3 {
+                let got = u[k].values.get_f64(n);
+                assert!((got - ramp * d[k]).abs() < 1e-9, "t = {} node {n}: {got} vs {}", s.time, ramp * d[k]);
+            }
+        }
+        for k in 0..3 {
+            assert!((0..g.points.len()).all(|i| u[k].values.get_f64(i).is_finite()), "t = {}", s.time);
+        }
+    }
+    for s in &side.steps[1..] {
+        let umax = s.max_displacement_mm.unwrap();
+        assert!(umax.is_finite() && umax > 0.0, "step {}: max |u| {umax}", s.step);
+    }
+    // The leaflets touch: a positive coaptation area is reported once they have closed.
+    let area_max = side.steps.iter().filter_map(|s| s.contact_area_mm2).fold(0.0, f64::max);
+    assert!(area_max > 0.0 && area_max.is_finite(), "max coaptation area {area_max} mm²");
+}
