@@ -257,21 +257,7 @@ impl<'p> Engine<'p> {
                 return Ok(());
             }
         }
-        let n = self.a_full.n;
-        let mut is_c = vec![false; n];
-        for (i, &d) in self.constraints.dofs.iter().enumerate() {
-            if mask[i] {
-                is_c[d] = true;
-            }
-        }
-        let mut free_map = vec![None; n];
-        let mut free = Vec::new();
-        for d in 0..n {
-            if !is_c[d] {
-                free_map[d] = Some(free.len());
-                free.push(d);
-            }
-        }
+        let (free_map, free) = free_dofs(self.a_full.n, &self.constraints.dofs, &mask);
         let a_ff = self.a_full.principal_submatrix(&free_map, free.len());
         // The Cholesky factor is built lazily by the first solve, so that a body held only by contact
         // is factored together with its contact terms.
@@ -554,6 +540,24 @@ impl<'p> Engine<'p> {
             }
         }
     }
+}
+
+/// The dofs not held by an active constraint (`mask[i]` for `constrained[i]`): dof → free index, and the free
+/// dofs in order.
+fn free_dofs(n: usize, constrained: &[usize], mask: &[bool]) -> (Vec<Option<usize>>, Vec<usize>) {
+    let mut is_c = vec![false; n];
+    for (&d, _) in constrained.iter().zip(mask).filter(|(_, &m)| m) {
+        is_c[d] = true;
+    }
+    let mut map = vec![None; n];
+    let mut free = Vec::new();
+    for d in 0..n {
+        if !is_c[d] {
+            map[d] = Some(free.len());
+            free.push(d);
+        }
+    }
+    (map, free)
 }
 
 /// Size of the symmetric difference of two sorted lists.
@@ -848,20 +852,7 @@ pub fn run<E: std::error::Error + 'static>(
             // Consistent initial acceleration: M a₀ = f(0) − K u₀ − C v₀ on the free dofs.
             {
                 let mask = eng.active_mask(0.0);
-                let mut is_c = vec![false; n];
-                for (i, &d) in eng.constraints.dofs.iter().enumerate() {
-                    if mask[i] {
-                        is_c[d] = true;
-                    }
-                }
-                let mut map = vec![None; n];
-                let mut free = Vec::new();
-                for d in 0..n {
-                    if !is_c[d] {
-                        map[d] = Some(free.len());
-                        free.push(d);
-                    }
-                }
+                let (map, free) = free_dofs(n, &eng.constraints.dofs, &mask);
                 if !free.is_empty() {
                     let f0 = loads.at(problem, 0.0);
                     let mut ku = vec![0.0; n];
