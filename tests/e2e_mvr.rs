@@ -258,19 +258,17 @@ fn original_pipeline_file_runs_unchanged_then_with_solve_then_our_p0067_scene_so
     // Our P0067 scene, solved for 20 steps; the meshing tasks come from the shared cache.
     let out2 = dir.path().join("p0067");
     let scene = Path::new(ROOT).join("scenes/mvr_p0067.msml.xml");
-    let o = msml(
-        dir.path(),
-        &[
-            "run",
-            scene.to_str().unwrap(),
-            "-o",
-            out2.to_str().unwrap(),
-            "--cache-dir",
-            cache.to_str().unwrap(),
-            "--set",
-            "n_steps=20",
-        ],
-    );
+    let p0067_run = [
+        "run",
+        scene.to_str().unwrap(),
+        "-o",
+        out2.to_str().unwrap(),
+        "--cache-dir",
+        cache.to_str().unwrap(),
+        "--set",
+        "n_steps=20",
+    ];
+    let o = msml(dir.path(), &p0067_run);
     assert!(o.status.success(), "{}", text(&o));
     let m = manifest(&out2);
     for id in ["aSurfaceToVoxelsOperator", "aVoxelToContourOperator", "aVolumeMesher"] {
@@ -285,19 +283,7 @@ fn original_pipeline_file_runs_unchanged_then_with_solve_then_our_p0067_scene_so
     assert_eq!(summary["steps"].as_array().unwrap().len(), 5, "outputs at ts = 0, 5, 10, 15, 20");
 
     // A rerun executes nothing and reproduces every figure.
-    let o = msml(
-        dir.path(),
-        &[
-            "run",
-            scene.to_str().unwrap(),
-            "-o",
-            out2.to_str().unwrap(),
-            "--cache-dir",
-            cache.to_str().unwrap(),
-            "--set",
-            "n_steps=20",
-        ],
-    );
+    let o = msml(dir.path(), &p0067_run);
     assert!(o.status.success(), "{}", text(&o));
     assert!(manifest(&out2).tasks.iter().all(|t| t.status == TaskStatus::Cached));
     assert_eq!(deterministic_part(json(&out2.join("summary.json"))), deterministic_part(summary));
