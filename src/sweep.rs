@@ -50,6 +50,9 @@ pub struct SweepArgs {
     /// Cache folder shared by the scenarios (default `OUT/.msml-cache`).
     #[arg(long, value_name = "DIR")]
     pub cache_dir: Option<PathBuf>,
+    /// Run the simulation even if the environment says prepare only (as `msml run --solve`).
+    #[arg(long)]
+    pub solve: bool,
 }
 
 /// What one scenario gave.
@@ -153,10 +156,14 @@ pub fn main(args: SweepArgs) -> i32 {
         opts.out_dir = root.join(&name);
         opts.jobs = jobs.max(1);
         let invalid = || serde_json::json!({ "scenario": name, "sets": set_map, "status": "invalid" });
-        let plan = match checked_plan(&args.file, &args.alphabet, sets.clone(), args.exporter.clone(), args.strict) {
+        let mut plan = match checked_plan(&args.file, &args.alphabet, sets.clone(), args.exporter.clone(), args.strict)
+        {
             Ok(p) => p,
             Err(_) => return Outcome { code: 1, json: invalid(), finished: false },
         };
+        if args.solve {
+            plan.environment.solver.request_solve();
+        }
         if args.dry_run {
             println!("== scenario {name}");
             print_dry_run(&plan, &opts);
