@@ -3,8 +3,8 @@
 //! CGALMeshVolumeFromSurface (twice: the evolved run's parameters and MSML 1.0's) with the original parameters.
 //! Every figure is recomputed here from the written files (not taken from the operators' own reports), checked
 //! against the original tools' numbers (docs/mvr-algorithms.md §2–4) and the bounds, cross-checked with the
-//! real VTK library (`../shared/tools/vtkcheck.py`), and the outputs of a `--jobs 1` and a `--jobs 2` run are
-//! compared byte for byte.
+//! real VTK library (`../shared/tools/vtkcheck.py`), and the outputs of a `--jobs 1` run on one thread and a
+//! `--jobs 2` run on two threads are compared byte for byte.
 #![cfg(not(debug_assertions))]
 
 use std::path::{Path, PathBuf};
@@ -18,10 +18,6 @@ use msml_meshing::tetmesh::{boundary_faces, components};
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 /// Half the marching-cubes voxel (h = 0.142924 mm), the allowance on top of facetDistance.
 const HALF_VOXEL: f64 = 0.5 * 0.142_924_143_47;
-
-fn msml(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_msml")).current_dir(ROOT).args(args).output().expect("msml runs")
-}
 
 fn text(o: &Output) -> String {
     format!("stdout:\n{}\nstderr:\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
@@ -86,9 +82,15 @@ fn surface_components(s: &TriSurface) -> usize {
     (0..parent.len()).filter(|&i| find(&mut parent, i) == i).count()
 }
 
-fn run(out: &Path, jobs: &str) {
+/// One run with `jobs` concurrent tasks and `threads` rayon worker threads inside each operator.
+fn run(out: &Path, jobs: &str, threads: &str) {
     let file = Path::new(ROOT).join("tests/fixtures/meshing/p0067_meshing.msml.xml");
-    let o = msml(&["run", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--jobs", jobs]);
+    let o = Command::new(env!("CARGO_BIN_EXE_msml"))
+        .current_dir(ROOT)
+        .env("RAYON_NUM_THREADS", threads)
+        .args(["run", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--jobs", jobs])
+        .output()
+        .expect("msml runs");
     assert!(o.status.success(), "{}", text(&o));
 }
 
@@ -144,15 +146,16 @@ fn check_tet_mesh(path: &Path, input: &TriSurface, facet_distance: f64, original
 }
 
 #[test]
-fn original_meshing_chain_on_p0067_meets_every_bound_and_is_deterministic_across_jobs() {
+fn original_meshing_chain_on_p0067_meets_every_bound_and_is_deterministic_across_jobs_and_threads() {
     let dir = tempfile::tempdir().unwrap();
     let (a, b): (PathBuf, PathBuf) = (dir.path().join("jobs1"), dir.path().join("jobs2"));
-    run(&a, "1");
-    run(&b, "2");
+    // Different task concurrency and different thread counts inside the operators: the same bytes.
+    run(&a, "1", "1");
+    run(&b, "2", "2");
     let files = ["mvImage.vti", "mvVolumeSurface.vtk", "mvVolumeMesh3D_CGAL.vtk", "mvVolumeMesh3D_CGAL_1.0.vtk"];
     for f in files {
         let (x, y) = (std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap());
-        assert!(x == y, "{f} differs between --jobs 1 and --jobs 2 ({} vs {} bytes)", x.len(), y.len());
+        assert!(x == y, "{f} differs between 1 and 2 jobs/threads ({} vs {} bytes)", x.len(), y.len());
     }
 
     // Voxel image: the original grid rule (h = av_len / 7.5 on a 572×579×483 lattice), written cropped.
