@@ -12,8 +12,8 @@ pub enum Value {
     Int(i64),
     /// `uint`.
     UInt(u64),
-    /// `float` (non-finite values are written as the strings `NaN`, `Infinity`, `-Infinity`, so that cache
-    /// records and the manifest round-trip them).
+    /// `float` (in serde form, e.g. cache records, non-finite values are the strings `NaN`, `Infinity`,
+    /// `-Infinity`, so that they round-trip).
     Float(#[serde(with = "non_finite_as_text")] f64),
     /// `str` / `string`.
     Str(String),

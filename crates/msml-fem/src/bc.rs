@@ -147,7 +147,7 @@ struct Grid {
     dims: [usize; 3],
     /// Items of cell c: `items[start[c]..start[c + 1]]`, ascending (counting sort, O(n) build, O(1)
     /// cell lookup).
-    start: Vec<u32>,
+    start: Vec<usize>,
     items: Vec<u32>,
 }
 
@@ -188,7 +188,8 @@ impl Grid {
                 }
             }
         };
-        let mut count = vec![0u32; n_cells + 1];
+        // usize counts: a few huge facets may each cover many cells (no silent u32 wrap).
+        let mut count = vec![0usize; n_cells + 1];
         for r in &ranges {
             for_cells(r, &mut |c| count[c + 1] += 1);
         }
@@ -196,11 +197,11 @@ impl Grid {
             count[c + 1] += count[c];
         }
         g.start.copy_from_slice(&count);
-        let mut items = vec![0u32; count[n_cells] as usize];
+        let mut items = vec![0u32; count[n_cells]];
         let mut fill = count;
         for (i, r) in ranges.iter().enumerate() {
             for_cells(r, &mut |c| {
-                items[fill[c] as usize] = i as u32;
+                items[fill[c]] = i as u32;
                 fill[c] += 1;
             });
         }
@@ -225,7 +226,7 @@ impl Grid {
             for y in a[1]..=b[1] {
                 let row = (x * self.dims[1] + y) * self.dims[2];
                 // Cells (x, y, a[2]..=b[2]) are contiguous.
-                let (s, e) = (self.start[row + a[2]] as usize, self.start[row + b[2] + 1] as usize);
+                let (s, e) = (self.start[row + a[2]], self.start[row + b[2] + 1]);
                 for &i in &self.items[s..e] {
                     f(i as usize);
                 }

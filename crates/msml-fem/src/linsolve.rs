@@ -206,12 +206,21 @@ impl std::fmt::Debug for CholeskyFactorF32 {
 }
 
 impl CholeskyFactorF32 {
-    /// z = (L Lᵀ)⁻¹ r computed in f32 (r rounded to f32, result widened to f64).
+    /// z = (L Lᵀ)⁻¹ r computed in f32 (r scaled by a power of two to max norm ≈ 1 and rounded to f32, result
+    /// widened and scaled back: the solve is linear, and the scaling keeps tiny or huge residuals in f32's range).
     pub fn apply(&self, r: &[f64], z: &mut [f64]) {
-        let mut b: Vec<f32> = r.iter().map(|&v| v as f32).collect();
+        let max = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if !(max > 0.0 && max.is_finite()) {
+            // Zero residual: zero correction (a non-finite one is left for the caller's finiteness check).
+            z.iter_mut().zip(r).for_each(|(zi, ri)| *zi = if max == 0.0 { 0.0 } else { *ri });
+            return;
+        }
+        // A power of two: scaling is exact, so in f32's normal range the result is bit-identical to no scaling.
+        let scale = 2f64.powi(max.log2().floor() as i32);
+        let mut b: Vec<f32> = r.iter().map(|&v| (v / scale) as f32).collect();
         llt_solve(&self.symbolic, &self.values, &mut b);
         for (zi, bi) in z.iter_mut().zip(&b) {
-            *zi = f64::from(*bi);
+            *zi = f64::from(*bi) * scale;
         }
     }
 }

@@ -94,6 +94,19 @@ fn single_precision_factor_is_a_close_preconditioner() {
     let d: Vec<f64> = x64.iter().zip(&x32).map(|(p, q)| p - q).collect();
     let rel = norm(&d) / norm(&x64);
     assert!(rel < 1e-4 && rel > 0.0, "f32 relative difference {rel:e}");
+    // Residuals far outside f32's range (late PCG iterations, or loads in other units) give the same relative
+    // accuracy: the residual is scaled before rounding to f32, not flushed to zero or overflowed.
+    for s in [1e-40, 1e40] {
+        let bs: Vec<f64> = b.iter().map(|x| x * s).collect();
+        let mut zs = vec![0.0; a.n];
+        f32.apply(&bs, &mut zs);
+        let d: Vec<f64> = x64.iter().zip(&zs).map(|(p, q)| p * s - q).collect();
+        let rel = norm(&d) / (norm(&x64) * s);
+        assert!(rel < 1e-4, "scale {s:e}: f32 relative difference {rel:e}");
+    }
+    let mut z0 = vec![1.0; a.n];
+    f32.apply(&vec![0.0; a.n], &mut z0);
+    assert!(z0.iter().all(|&x| x == 0.0));
 }
 
 #[test]

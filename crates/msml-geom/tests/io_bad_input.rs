@@ -267,14 +267,19 @@ fn random_mutations_never_panic() {
 /// fuzz and debug builds, the UCD data-section header `18446744073709551615` overflowed `count + 1`).
 #[test]
 fn fuzzer_found_inputs_are_errors() {
-    let cases: [(&[u8], Format); 2] = [
+    let cases: [(&[u8], Format); 3] = [
         (b"000 000000000000000000000 \t041\n00000000000000000018446744073709551615", Format::Inp),
         (b"0 0 1 0 0\n2 18446744073709551615 18446744073709551615\n", Format::Inp),
+        // A 60-byte file announcing 3 × 300 million nodal values (7.2 GB): refused before allocating.
+        (b"3 1 300000000 0 0\n1 0 0 0\n2 1 0 0\n3 0 1 0\n1 1 tri 1 2 3\n1 300000000\nu, mm\n", Format::Inp),
     ];
     for (bytes, format) in cases {
         let res = std::panic::catch_unwind(|| io::read_from_bytes(bytes, format));
         match res {
-            Ok(Err(e)) => assert!(e.to_string().starts_with("<memory>"), "{e}"),
+            // Each is caught by the data-section checks, not by some earlier accident of the input.
+            Ok(Err(e)) => {
+                assert!(e.to_string().starts_with("<memory>") && e.to_string().contains("data section"), "{e}")
+            }
             Ok(Ok(_)) => panic!("{:?} read without error", String::from_utf8_lossy(bytes)),
             Err(_) => panic!("{:?} panicked", String::from_utf8_lossy(bytes)),
         }

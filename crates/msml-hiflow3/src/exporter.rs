@@ -49,7 +49,8 @@ msml_core::inventory::submit! {
     ExporterRegistration {
         name: "hiflow3",
         aliases: &["mitral", "HiFlow3"],
-        version: "1.0.0",
+        // 1.1: f32-preconditioned PCG under contact, loose trial solves (same tolerance, other iterates).
+        version: "1.1.0",
         description: "HiFlow3 scene + BC data + .inp mesh; runs the msml elasticity solver in-process",
         features: hiflow3_features,
         make: || Box::new(Hiflow3Exporter),

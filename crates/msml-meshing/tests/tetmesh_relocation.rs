@@ -53,6 +53,6 @@ fn repairs_a_spoiled_boundary_facet_within_the_constraints() {
     assert!(dihedral_after >= dihedral_before.min(6.0) - 1e-9, "dihedral {dihedral_before} → {dihedral_after}");
     assert!(mesh.tets.iter().all(|t| tet_volume(&t.map(|v| pts[v as usize])) > 0.0));
     let offset = faces.iter().flatten().map(|&v| on_sphere(&pts[v as usize])).fold(0.0, f64::max);
-    // The input is the faceted icosphere, so the band is measured to the exact sphere plus its chord error.
+    // Every boundary vertex ends inside the offset band around the sphere (the constraint the mesher relies on).
     assert!(offset <= 0.03 + 1e-12, "offset {offset}");
 }

@@ -417,8 +417,13 @@ pub(crate) fn execute(
     // a cache hit in another output folder restores the whole series, not a dangling index.
     let indexes: Vec<PathBuf> = paths.iter().filter(|p| p.extension().is_some_and(|e| e == "pvd")).cloned().collect();
     for pvd in indexes {
-        if let Ok(steps) = crate::stream::read_pvd(&pvd) {
-            paths.extend(steps.into_iter().map(|(_, f)| f));
+        match crate::stream::read_pvd(&pvd) {
+            Ok(steps) => paths.extend(steps.into_iter().map(|(_, f)| f)),
+            // Still recorded (the index itself is an output), but a hit elsewhere would restore it alone: say so.
+            Err(e) => env.reporter.log(
+                &task.id,
+                &format!("warning: series index {} not readable ({e}); its step files are not cached", pvd.display()),
+            ),
         }
         let stem = pvd.file_stem().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         for extra in [pvd.with_file_name(format!("{stem}.series.json")), crate::stream::completion_marker(&pvd)] {

@@ -457,7 +457,10 @@ fn read_data_section(
     if f.is_empty() || f[0].checked_add(1) != Some(f.len()) || total != Some(nvalues) || f[1..].contains(&0) {
         return Err(perr(ln, format!("data section header '{l}' does not describe {nvalues} values per entity")));
     }
-    if nentities.checked_mul(nvalues).is_none_or(|n| n > MAX_DATA_VALUES) {
+    // Every value takes at least two bytes of the file ("0 "), so more than that cannot follow: refuse before
+    // allocating for it.
+    let remaining = ls.b.len().saturating_sub(ls.pos);
+    if nentities.checked_mul(nvalues).is_none_or(|n| n > MAX_DATA_VALUES || n > remaining / 2 + 1) {
         return Err(perr(ln, format!("data section of {nentities} entities × {nvalues} values is implausibly large")));
     }
     let sizes = &f[1..];

@@ -435,7 +435,6 @@ pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetM
         }
     }
     let mut best = best.expect("at least one round");
-    trace(&t0, format_args!("folded faces before sliver removal {}", folded_faces(&best.tets)));
     // Slivers: flip what flips can fix, then relocate the vertices of the rest (connectivity fixed, boundary
     // vertices within `RELOCATION_OFFSET_PER_FACET_DISTANCE · facetDistance` of the input); alternate while
     // that still helps.
@@ -456,10 +455,7 @@ pub fn mesh_volume(surface: &TriSurface, params: &MeshingParams) -> Result<(TetM
             params.sliver_angle,
             RELOCATION_PASSES,
         );
-        trace(
-            &t0,
-            format_args!("{flips} sliver flips, relocation {relocation:?}, folded faces {}", folded_faces(&best.tets)),
-        );
+        trace(&t0, format_args!("{flips} sliver flips, relocation {relocation:?}"));
         if relocation.slivers_left == 0 || flips + relocation.moves == 0 {
             break;
         }

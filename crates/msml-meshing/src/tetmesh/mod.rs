@@ -35,9 +35,10 @@
 //!    same side of it) — an internal error, never written.
 //!
 //! Every boundary vertex lies on the input surface (or within `0.1·facetDistance` of it after relocation), so
-//! the boundary is the input's piecewise-linear interpolant at the sample spacing: the Hausdorff distance is the
-//! chord error (≤ `facetDistance` by the curvature rule) plus the sampling of sharp rims plus the relocation
-//! offset.
+//! the boundary is a piecewise-linear interpolant of the input at about the sample spacing: the Hausdorff
+//! distance is the chord error (≤ `facetDistance` by the curvature rule for the sample positions; relocation may
+//! slide vertices along the input and change it) plus the sampling of sharp rims plus the relocation offset. It is
+//! measured both ways on every mesh and reported (and asserted in the tests).
 //!
 //! Determinism: every "random" choice is a hash of an index; parallel loops are order-preserving maps; no hash
 //! map order reaches an output. The result is byte-identical for any thread count.

@@ -90,7 +90,7 @@ impl Operator for CgalMeshVolumeFromSurface {
         run_mesher(ctx, &p).map(|_| ())
     }
 }
-register_operator!("CGALMeshVolumeFromSurface", "1.0.0", CgalMeshVolumeFromSurface);
+register_operator!("CGALMeshVolumeFromSurface", "1.1.0", CgalMeshVolumeFromSurface);
 
 /// `SurfaceToVolumeMesh`: in `surfaceMesh`, out `mesh`; parameters `targetEdgeLength` (required),
 /// `maxCellSize` (default `targetEdgeLength`), `surfaceTolerance` (default `targetEdgeLength/2`),
@@ -123,4 +123,4 @@ impl Operator for SurfaceToVolumeMesh {
         run_mesher(ctx, &p).map(|_| ())
     }
 }
-register_operator!("SurfaceToVolumeMesh", "1.0.0", SurfaceToVolumeMesh);
+register_operator!("SurfaceToVolumeMesh", "1.1.0", SurfaceToVolumeMesh);

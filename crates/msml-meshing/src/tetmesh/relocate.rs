@@ -5,7 +5,9 @@
 //! coplanar groups, and some Delaunay tets between them stay flat whatever the re-sampling does. Moving one of
 //! their vertices a few hundredths of a millimetre off the input surface (bounded by `max_offset`, a fraction of
 //! `facetDistance`) or along it makes them fat, without touching the boundary's topology: the boundary stays the
-//! same closed 2-manifold, every tet stays positive, and the Hausdorff distance grows by at most `max_offset`.
+//! same closed 2-manifold, every tet stays positive, and every boundary vertex stays within `max_offset` of the
+//! input. (Vertices may also slide along the input, which changes the chord error of their facets; the mesher
+//! measures the resulting Hausdorff distance and reports it.)
 
 use super::quality::{min_dihedral_deg, tet_volume};
 use super::surface::{dot, norm, sub};
@@ -182,17 +184,21 @@ pub fn relocate_for_facet_angles(
             let p0 = pts[v as usize];
             let Some(d0) = star_min_dihedral(pts, tets, star, v, &p0) else { continue };
             let floor = d0.min(dihedral_floor_deg);
-            moved_this_pass += pattern_search(pts, tets, star, v, &c, &|pts, x| {
-                let d = star_min_dihedral(pts, tets, star, v, x)?;
-                if d < floor {
-                    return None;
-                }
-                let a = fan
-                    .iter()
+            let fan_angle = |pts: &[[f64; 3]], x: &[f64; 3]| {
+                fan.iter()
                     .map(|&f| {
                         min_triangle_angle_deg(&faces[f as usize].map(|u| if u == v { *x } else { pts[u as usize] }))
                     })
-                    .fold(f64::INFINITY, f64::min);
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let a0 = fan_angle(pts, &p0);
+            moved_this_pass += pattern_search(pts, tets, star, v, &c, &|pts, x| {
+                let d = star_min_dihedral(pts, tets, star, v, x)?;
+                let a = fan_angle(pts, x);
+                // Neither the star's dihedral floor nor the fan's smallest facet angle may get worse.
+                if d < floor || a < a0.min(facet_target_deg) {
+                    return None;
+                }
                 Some((d.min(dihedral_floor_deg), a.min(facet_target_deg)))
             });
         }
@@ -217,14 +223,19 @@ pub fn min_triangle_angle_deg(p: &[[f64; 3]; 3]) -> f64 {
     m
 }
 
-/// Smallest dihedral angle of `v`'s star with `v` at `x`; `None` when a tet would not stay positive.
+/// Smallest dihedral angle of `v`'s star with `v` at `x` (`pts` holds `v` at its current position); `None` when
+/// a tet would get flatter than `min(its current volume, 1e-6·h³)` or not stay positive. The current position is
+/// therefore always feasible, even for the flattest slivers — which are the ones that need moving.
 fn star_min_dihedral(pts: &[[f64; 3]], tets: &[[u32; 4]], star: &[u32], v: u32, x: &[f64; 3]) -> Option<f64> {
     let h = star_scale(pts, tets, star, v);
     let vol_floor = 1e-6 * h * h * h;
     let mut worst = f64::INFINITY;
     for &t in star {
-        let c = tets[t as usize].map(|u| if u == v { *x } else { pts[u as usize] });
-        if tet_volume(&c) <= vol_floor {
+        let tv = tets[t as usize];
+        let c = tv.map(|u| if u == v { *x } else { pts[u as usize] });
+        let vol = tet_volume(&c);
+        let vol0 = tet_volume(&tv.map(|u| pts[u as usize]));
+        if vol <= 0.0 || vol < vol0.min(vol_floor) {
             return None;
         }
         worst = worst.min(min_dihedral_deg(&c));
@@ -312,8 +323,19 @@ mod tests {
     /// within that band — and never makes the worst angle worse.
     #[test]
     fn lifts_a_flat_apex() {
+        lift_apex_at(0.001);
+    }
+
+    /// The flattest slivers (volume far below the 1e-6·h³ floor) are the ones that most need moving: their
+    /// current position must count as feasible.
+    #[test]
+    fn lifts_an_apex_below_the_volume_floor() {
+        lift_apex_at(1e-9);
+    }
+
+    fn lift_apex_at(height: f64) {
         // Base triangle, a flat apex just above it, and a top vertex closing the star from above.
-        let mut pts = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 0.9, 0.0], [0.5, 0.3, 0.001], [0.5, 0.3, 1.0]];
+        let mut pts = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 0.9, 0.0], [0.5, 0.3, height], [0.5, 0.3, 1.0]];
         let tets = vec![[0, 1, 2, 3], [0, 1, 3, 4], [1, 2, 3, 4], [2, 0, 3, 4]];
         let tets: Vec<[u32; 4]> = tets
             .into_iter()
