@@ -18,14 +18,7 @@ pub fn check_solved_series(scene: &Path, bcdata: &msml_hiflow3::bcdata::BcData) 
     let file = |s: &msml_geom::series::SeriesStep| pvd.parent().unwrap().join(&s.file);
     assert!(side.steps.iter().all(|s| file(s).exists()));
     let g0 = msml_geom::io::read_grid(&file(&side.steps[0])).unwrap();
-    let nodes: Vec<[f64; 3]> = g0.points.iter().map(|p| [p.x, p.y, p.z]).collect();
-    let tets: Vec<[usize; 4]> = (0..g0.num_cells())
-        .map(|c| {
-            let n = g0.cell(c);
-            [n[0] as usize, n[1] as usize, n[2] as usize, n[3] as usize]
-        })
-        .collect();
-    let fem = msml_fem::FemMesh::new_p1(&nodes, &tets, &[]).unwrap();
+    let fem = msml_hiflow3::solve::fem_mesh(&g0, "first result file").unwrap();
     let (sutures, _) = msml_hiflow3::solve::suture_nodes(&fem, &bcdata.displaced);
     assert!(!sutures.is_empty());
     // Sutures at t = 0.5, 1, 10, 20 s; every value finite in those files.

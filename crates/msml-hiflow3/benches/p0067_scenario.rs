@@ -160,14 +160,7 @@ fn main() {
     let bc = BcData::read(&dir.path().join("bcdata.xml")).unwrap();
     // The result files hold the reference nodes and tets: rebuild the mapping the driver used.
     let g0 = msml_geom::io::read_grid(&out.files[0]).unwrap();
-    let nodes: Vec<[f64; 3]> = g0.points.iter().map(|p| [p.x, p.y, p.z]).collect();
-    let tets: Vec<[usize; 4]> = (0..g0.num_cells())
-        .map(|c| {
-            let n = g0.cell(c);
-            [n[0] as usize, n[1] as usize, n[2] as usize, n[3] as usize]
-        })
-        .collect();
-    let mesh = msml_fem::FemMesh::new_p1(&nodes, &tets, &[]).unwrap();
+    let mesh = msml_hiflow3::solve::fem_mesh(&g0, "first result file").unwrap();
     let (sut, _) = suture_nodes(&mesh, &bc.displaced);
     let (mut worst_hold, mut worst_ramp) = (0.0f64, 0.0f64);
     for (s, file) in side.steps.iter().zip(&out.files) {

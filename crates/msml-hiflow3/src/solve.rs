@@ -169,8 +169,10 @@ pub fn solve_scene_file(path: &Path, hooks: &mut SolveHooks<'_>) -> Result<Solve
     solve(&scene, &bc, &dir, hooks)
 }
 
-/// Build the mesh: tets (material 10 or any) and boundary facets with their materials from an `.inp` / `.vtu` grid.
-pub(crate) fn fem_mesh(grid: &UnstructuredGrid, file: &str) -> Result<FemMesh, SolveError> {
+/// Build the mesh: tets (material 10 or any) and boundary facets with their materials from an `.inp` / `.vtu` grid
+/// (also a result file of the series, whose nodes are the solver's: e.g. to map suture points as the driver did).
+/// `file` names the source in errors.
+pub fn fem_mesh(grid: &UnstructuredGrid, file: &str) -> Result<FemMesh, SolveError> {
     let nodes: Vec<[f64; 3]> = grid.points.iter().map(|p| [p.x, p.y, p.z]).collect();
     let mats = grid.cell_data.get(msml_geom::io::inp::MATERIAL_ARRAY).or_else(|| grid.cell_data.get("Material Id"));
     let mut tets = Vec::new();

@@ -400,14 +400,7 @@ fn request_solve_runs_the_prepare_only_pipeline_in_process() {
     let grid =
         |s: &msml_geom::series::SeriesStep| msml_geom::io::read_grid(&index.parent().unwrap().join(&s.file)).unwrap();
     let g0 = grid(&side.steps[0]);
-    let nodes: Vec<[f64; 3]> = g0.points.iter().map(|p| [p.x, p.y, p.z]).collect();
-    let tets: Vec<[usize; 4]> = (0..g0.num_cells())
-        .map(|c| {
-            let n = g0.cell(c);
-            [n[0] as usize, n[1] as usize, n[2] as usize, n[3] as usize]
-        })
-        .collect();
-    let fem = msml_fem::FemMesh::new_p1(&nodes, &tets, &[]).unwrap();
+    let fem = msml_hiflow3::solve::fem_mesh(&g0, "first result file").unwrap();
     let (sutures, _) = msml_hiflow3::solve::suture_nodes(&fem, &bc.displaced);
     assert_eq!(sutures.len(), 34);
     for s in &side.steps[1..] {

@@ -287,5 +287,5 @@ fn extender_matches_reference_attachment_points() {
         &ChordaeOptions { annulus_clearance: 2.0, ..Default::default() },
     )
     .unwrap();
-    eprintln!("extender with 2 mm annulus clearance: same points: {}", cl.points == c.points);
+    assert_eq!(cl.points, c.points, "a 2 mm annulus clearance must not change the reference rim's points");
 }
