@@ -1,11 +1,12 @@
-//! Embeds every `alphabet/*.xml` file into the binary (`EMBEDDED_ALPHABET` in `src/embedded.rs`), and the alphabet of
-//! the example operator crate, whose operators the binary links too (so `check` does not report them as missing).
+//! Embeds every `alphabet/*.xml` file into the binary (`EMBEDDED_ALPHABET` in `src/embedded.rs`). Operators defined
+//! in one place (msml-example-op, msml-generic, …) carry their alphabet in their registration instead; the binary
+//! adds those at run time (`msml_core::operator::registered_alphabet`).
 use std::path::PathBuf;
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
     let mut files: Vec<PathBuf> = Vec::new();
-    for dir in [root.join("alphabet"), root.join("crates/msml-example-op/alphabet")] {
+    for dir in [root.join("alphabet")] {
         println!("cargo:rerun-if-changed={}", dir.display());
         if let Ok(rd) = std::fs::read_dir(&dir) {
             files.extend(

@@ -15,6 +15,7 @@ use clap::{CommandFactory, Parser, Subcommand};
 // Link every operator crate so their `inventory` registrations are part of the binary.
 use msml_closure as _;
 use msml_example_op as _;
+use msml_generic as _;
 use msml_hiflow3 as _;
 use msml_meshing as _;
 use msml_mvr as _;

@@ -7,7 +7,8 @@ use std::path::Path;
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 /// The operator crates: they exchange data only through the DAG (docs/ARCHITECTURE.md).
-const OPERATOR_CRATES: &[&str] = &["msml-meshing", "msml-mvr", "msml-hiflow3", "msml-post", "msml-example-op"];
+const OPERATOR_CRATES: &[&str] =
+    &["msml-meshing", "msml-mvr", "msml-hiflow3", "msml-post", "msml-example-op", "msml-generic"];
 
 /// The dependency names of one `[section]` of a Cargo.toml (`name.workspace = true` or `name = …` lines).
 fn section_deps(toml: &str, section: &str) -> BTreeSet<String> {

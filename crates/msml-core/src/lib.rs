@@ -15,6 +15,7 @@ pub mod features;
 pub mod manifest;
 pub mod model;
 pub mod operator;
+pub mod params;
 pub mod plan;
 pub mod refs;
 pub mod scene;
@@ -30,6 +31,7 @@ pub use exporter::{ExportContext, Exporter, ExporterRegistration, FeatureSet};
 /// The diagnostic code registry (`msml-diag`), re-exported so operator crates name codes as `msml_core::codes::E502`.
 pub use msml_diag::{codes, render as render_coded, Code, Coded};
 pub use operator::{Operator, OperatorError, OperatorRegistration, TaskContext};
+pub use params::{FromValue, OperatorParams};
 pub use plan::{Binding, Plan, PlannedTask, Span, TaskKind};
 pub use types::ConverterRegistration;
 pub use value::Value;

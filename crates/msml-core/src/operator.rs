@@ -63,15 +63,45 @@ pub struct OperatorRegistration {
     pub streaming_inputs: &'static [&'static str],
     /// Constructor.
     pub make: fn() -> Box<dyn Operator>,
+    /// The operator's alphabet definition (`<msml:operator>` XML, usually `include_str!` of the file in the
+    /// operator's crate), when the registration carries it: the binary embeds it, so the operator is defined in
+    /// one place. `None` for operators whose definition lives in the repository's `alphabet/` folder.
+    pub alphabet: Option<&'static str>,
+    /// The fields of its typed parameter struct ([`crate::params::OperatorParams::fields`]), checked against the
+    /// alphabet by [`crate::params::audit`]; empty when the operator reads its parameters untyped.
+    pub params: fn() -> Vec<crate::params::ParamField>,
 }
 
 inventory::collect!(OperatorRegistration);
 
-/// Register an operator type under its alphabet name:
-/// `msml_core::register_operator!("vtkMarchingCube", "1.0.0", MarchingCubes);`
-/// (the type must implement [`Operator`] and `Default`). An optional fourth argument lists streaming inputs.
+/// Register an operator type under its alphabet name (the type must implement [`Operator`] and `Default`):
+///
+/// ```ignore
+/// // definition in the repository's alphabet/ folder:
+/// msml_core::register_operator!("vtkMarchingCube", "1.0.0", MarchingCubes);
+/// // defined in one place: the registration carries the alphabet file and the typed parameters
+/// msml_core::register_operator!("ExampleNumbers", "1.0.0", ExampleNumbers,
+///     alphabet = include_str!("../alphabet/ExampleNumbers.xml"), params = NumbersParams);
+/// ```
+///
+/// An optional argument lists streaming inputs: fourth positional (`&["series"]`) or `streaming = &["series"]`
+/// after `params`.
 #[macro_export]
 macro_rules! register_operator {
+    ($name:expr, $version:expr, $ty:ty, alphabet = $alpha:expr $(, params = $p:ty)? $(, streaming = $streams:expr)? $(,)?) => {
+        $crate::inventory::submit! {
+            $crate::operator::OperatorRegistration {
+                name: $name,
+                version: $version,
+                streaming_inputs: { let s: &'static [&'static str] = &[]; $( let s: &'static [&'static str] = $streams; )? s },
+                make: || ::std::boxed::Box::new(<$ty as ::std::default::Default>::default()),
+                alphabet: ::std::option::Option::Some($alpha),
+                params: { let f: fn() -> ::std::vec::Vec<$crate::params::ParamField> = ::std::vec::Vec::new;
+                          $( let f: fn() -> ::std::vec::Vec<$crate::params::ParamField> =
+                                 <$p as $crate::params::OperatorParams>::fields; )? f },
+            }
+        }
+    };
     ($name:expr, $version:expr, $ty:ty) => {
         $crate::register_operator!($name, $version, $ty, &[]);
     };
@@ -82,9 +112,20 @@ macro_rules! register_operator {
                 version: $version,
                 streaming_inputs: $streams,
                 make: || ::std::boxed::Box::new(<$ty as ::std::default::Default>::default()),
+                alphabet: ::std::option::Option::None,
+                params: ::std::vec::Vec::new,
             }
         }
     };
+}
+
+/// The alphabet definitions carried by registrations, as `(file name, xml)` pairs sorted by name — the form
+/// [`crate::CheckOptions::embedded_alphabet`] takes (the binary adds them to its embedded alphabet).
+pub fn registered_alphabet() -> Vec<(String, String)> {
+    registered_operators()
+        .into_iter()
+        .filter_map(|r| r.alphabet.map(|a| (format!("{}.xml", r.name), a.to_string())))
+        .collect()
 }
 
 /// Find a registered operator by alphabet name.

@@ -142,6 +142,7 @@ pub const RANGES: &[Range] = &[
     Range { prefix: "E", first: 800, last: 849, owner: "msml-closure", purpose: "valve-closure run and metrics" },
     Range { prefix: "E", first: 850, last: 899, owner: "msml", purpose: "the command-line interface (sweeps, Slurm)" },
     Range { prefix: "E", first: 900, last: 949, owner: "msml-example-op", purpose: "the SDK example operators" },
+    Range { prefix: "E", first: 950, last: 999, owner: "msml-generic", purpose: "the generic MSML operators" },
     Range { prefix: "FEM", first: 1, last: 99, owner: "msml-fem", purpose: "finite-element library" },
     Range { prefix: "Q", first: 100, last: 199, owner: "msml-geom", purpose: "spatial query structures" },
 ];

@@ -217,6 +217,13 @@ registry! {
     E854 "msml" "a Slurm command failed" "`sbatch`, `squeue`, `scontrol` or `sacct` could not be run or returned an error. Check that Slurm is installed and reachable from this host (`sinfo`), and read the message for the command's own error.";
     // ---- msml-example-op (E900–E949) ----
     E901 "msml-example-op" "a test operator failed on purpose" "The SDK example operators fail deliberately when asked to (`failAfterWrite`), so the engine's tests can check failure handling.";
+    // ---- msml-generic (E950–E999) ----
+    E951 "msml-generic" "a selection parameter is invalid" "`ComputeIndicesFromBoxROI` needs `box` as six numbers `xmin ymin zmin xmax ymax zmax` with min ≤ max and `select` one of points, elements, faces; `ComputeIndicesFromMaterialId` needs `type` one of points, elements, faces. The message names the parameter and the accepted values.";
+    E952 "msml-generic" "the mesh has no material ids, or not the requested one" "Selecting by material needs an integer cell array `Materials`, `MaterialIds` or `Material Id`, and at least one cell with the requested id (a selection that is empty is almost always a wrong number). The message lists the ids the mesh has.";
+    E953 "msml-generic" "an index names a point or cell the mesh does not have" "An index list bound to the operator refers beyond the mesh (negative, or not below the point count). The index list was probably computed on another mesh.";
+    E954 "msml-generic" "a geometry-source or voxelisation parameter is out of range" "Sphere centres come in triples and radius and resolutions must be positive (resolutions at least 3); a voxelisation needs exactly one of resolution > 0, isotropicVoxelSize > 0 or a reference grid, and a non-negative margin. The message names the parameter and the bound.";
+    E955 "msml-generic" "a file copy would leave the output folder" "`copyFile` writes `filename_out` relative to the run's output folder (`working_directory`, the default); an absolute destination or one with `..` climbing out is refused, so a run can never overwrite files elsewhere.";
+    E956 "msml-generic" "the surface does not enclose a volume" "Volume and inside/outside computations need a closed, consistently oriented triangle surface. The message says what is wrong (boundary edges, no triangles, negative volume); repair the surface upstream.";
 
     // ---- msml-fem (FEM001–FEM099) ----
     FEM001 "msml-fem" "a node index is out of range" "A tetrahedron or facet refers to a node the mesh does not have.";

@@ -1,8 +1,10 @@
 //! Example operators for the MSML operator SDK.
 //!
 //! They are deliberately tiny (text files of numbers) so that the end-to-end tests of `msml run` — caching,
-//! parallelism, failures, streaming — are fast and exact. Their alphabet files are in `alphabet/` of this crate
-//! (pass `--alphabet crates/msml-example-op/alphabet` to `msml`). `docs/authoring-operators.md` walks through
+//! parallelism, failures, streaming — are fast and exact. Each is defined in one place: its alphabet file in
+//! `alphabet/` of this crate travels with its registration (`include_str!`), so the binary knows it without
+//! `--alphabet`, and its parameters are read through a typed struct ([`msml_core::operator_params!`]) whose
+//! agreement with the alphabet `tests/operators.rs` checks. `docs/authoring-operators.md` walks through
 //! [`ExampleGreeting`].
 //!
 //! | operator | inputs → outputs | parameters |
@@ -19,7 +21,9 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use msml_core::stream::SeriesWriter;
-use msml_core::{codes, register_operator, Operator, OperatorError, TaskContext, Value};
+use msml_core::{
+    codes, operator_params, register_operator, Operator, OperatorError, OperatorParams, TaskContext, Value,
+};
 
 /// Sleep `sleep_ms` milliseconds in short slices, returning early with `Cancelled` on Ctrl-C.
 fn pause(ctx: &TaskContext<'_>, ms: i64) -> Result<(), OperatorError> {
@@ -57,13 +61,21 @@ fn write_numbers(path: &Path, values: &[f64]) -> Result<(), OperatorError> {
     std::fs::write(path, s).map_err(|e| OperatorError::file(path, e))
 }
 
+operator_params! {
+    /// Parameters of [`ExampleGreeting`] (`greetingFilename` is the output's target, handled by the scheduler).
+    pub struct GreetingParams {
+        /// Who is greeted.
+        name: String = "name",
+    }
+}
+
 /// `ExampleGreeting`: writes `Hello, NAME!` to output `greeting`.
 #[derive(Default)]
 pub struct ExampleGreeting;
 
 impl Operator for ExampleGreeting {
     fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
-        let name = ctx.param_str("name")?.trim().to_string();
+        let name = GreetingParams::read(ctx)?.name.trim().to_string();
         if name.is_empty() {
             return Err(OperatorError::param("name", "must not be empty"));
         }
@@ -73,7 +85,28 @@ impl Operator for ExampleGreeting {
         Ok(())
     }
 }
-register_operator!("ExampleGreeting", "1.0.0", ExampleGreeting);
+register_operator!(
+    "ExampleGreeting",
+    "1.0.0",
+    ExampleGreeting,
+    alphabet = include_str!("../alphabet/ExampleGreeting.xml"),
+    params = GreetingParams
+);
+
+operator_params! {
+    /// Parameters of [`ExampleNumbers`]. The fallbacks repeat the alphabet defaults (checked by `tests/operators.rs`)
+    /// so that unit tests may leave them out.
+    pub struct NumbersParams {
+        /// Number of values.
+        count: i64 = "count",
+        /// First value.
+        start: f64 = "start" or 0.0,
+        /// Increment.
+        step: f64 = "step" or 1.0,
+        /// Extra run time in milliseconds.
+        sleep_ms: i64 = "sleep_ms" or 0,
+    }
+}
 
 /// `ExampleNumbers`: the sequence `start + k*step`, `k < count`.
 #[derive(Default)]
@@ -81,13 +114,11 @@ pub struct ExampleNumbers;
 
 impl Operator for ExampleNumbers {
     fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
-        let count = ctx.param_i64("count")?;
+        let NumbersParams { count, start, step, sleep_ms } = NumbersParams::read(ctx)?;
         if !(0..=1_000_000).contains(&count) {
             return Err(OperatorError::param("count", format!("must be in 0..=1000000, got {count}")));
         }
-        let start = ctx.param_f64_or("start", 0.0)?;
-        let step = ctx.param_f64_or("step", 1.0)?;
-        pause(ctx, ctx.param_i64_or("sleep_ms", 0)?)?;
+        pause(ctx, sleep_ms)?;
         let values: Vec<f64> = (0..count).map(|k| start + k as f64 * step).collect();
         let path = ctx.output_path("numbers")?;
         write_numbers(&path, &values)?;
@@ -95,7 +126,25 @@ impl Operator for ExampleNumbers {
         Ok(())
     }
 }
-register_operator!("ExampleNumbers", "1.0.0", ExampleNumbers);
+register_operator!(
+    "ExampleNumbers",
+    "1.0.0",
+    ExampleNumbers,
+    alphabet = include_str!("../alphabet/ExampleNumbers.xml"),
+    params = NumbersParams
+);
+
+operator_params! {
+    /// Parameters of [`ExampleScale`].
+    pub struct ScaleParams {
+        /// Multiplier.
+        factor: f64 = "factor",
+        /// Extra run time in milliseconds.
+        sleep_ms: i64 = "sleep_ms" or 0,
+        /// Fail deliberately after writing half of the output.
+        fail_after_write: bool = "failAfterWrite" or false,
+    }
+}
 
 /// `ExampleScale`: `scaled = factor * numbers`, `sum = Σ scaled`.
 #[derive(Default)]
@@ -104,9 +153,8 @@ pub struct ExampleScale;
 impl Operator for ExampleScale {
     fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
         let values = read_numbers(ctx.input_path("numbers")?)?;
-        let factor = ctx.param_f64("factor")?;
-        let fail = ctx.param_bool_or("failAfterWrite", false)?;
-        pause(ctx, ctx.param_i64_or("sleep_ms", 0)?)?;
+        let ScaleParams { factor, sleep_ms, fail_after_write: fail } = ScaleParams::read(ctx)?;
+        pause(ctx, sleep_ms)?;
         let scaled: Vec<f64> = values.iter().map(|v| v * factor).collect();
         let path = ctx.output_path("scaled")?;
         if fail {
@@ -123,7 +171,13 @@ impl Operator for ExampleScale {
         Ok(())
     }
 }
-register_operator!("ExampleScale", "1.0.0", ExampleScale);
+register_operator!(
+    "ExampleScale",
+    "1.0.0",
+    ExampleScale,
+    alphabet = include_str!("../alphabet/ExampleScale.xml"),
+    params = ScaleParams
+);
 
 /// `ExampleReport`: counts and sums of two numbers files.
 #[derive(Default)]
@@ -142,7 +196,17 @@ impl Operator for ExampleReport {
         Ok(())
     }
 }
-register_operator!("ExampleReport", "1.0.0", ExampleReport);
+register_operator!("ExampleReport", "1.0.0", ExampleReport, alphabet = include_str!("../alphabet/ExampleReport.xml"));
+
+operator_params! {
+    /// Parameters of [`ExampleSeries`].
+    pub struct SeriesParams {
+        /// Number of steps.
+        steps: i64 = "steps",
+        /// Pause before each step, in milliseconds.
+        sleep_ms: i64 = "sleep_ms" or 0,
+    }
+}
 
 /// `ExampleSeries`: a streaming producer (step `k` holds `k*k`).
 #[derive(Default)]
@@ -150,11 +214,10 @@ pub struct ExampleSeries;
 
 impl Operator for ExampleSeries {
     fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
-        let steps = ctx.param_i64("steps")?;
+        let SeriesParams { steps, sleep_ms: ms } = SeriesParams::read(ctx)?;
         if !(1..=10_000).contains(&steps) {
             return Err(OperatorError::param("steps", format!("must be in 1..=10000, got {steps}")));
         }
-        let ms = ctx.param_i64_or("sleep_ms", 0)?;
         // Streams are written in place (step by step, each atomically), so the *final* path is announced.
         let index = ctx
             .final_output_path("series")
@@ -172,7 +235,13 @@ impl Operator for ExampleSeries {
         Ok(())
     }
 }
-register_operator!("ExampleSeries", "1.0.0", ExampleSeries);
+register_operator!(
+    "ExampleSeries",
+    "1.0.0",
+    ExampleSeries,
+    alphabet = include_str!("../alphabet/ExampleSeries.xml"),
+    params = SeriesParams
+);
 
 /// `ExampleSeriesSum`: running sums of a series, consumed while it is produced.
 #[derive(Default)]
@@ -192,7 +261,13 @@ impl Operator for ExampleSeriesSum {
         write_numbers(&path, &sums)
     }
 }
-register_operator!("ExampleSeriesSum", "1.0.0", ExampleSeriesSum, &["series"]);
+register_operator!(
+    "ExampleSeriesSum",
+    "1.0.0",
+    ExampleSeriesSum,
+    alphabet = include_str!("../alphabet/ExampleSeriesSum.xml"),
+    streaming = &["series"]
+);
 
 #[cfg(test)]
 mod tests {

@@ -2,7 +2,8 @@
 //!
 //! * [`voxelize`] — `SurfaceToVoxelDataOperator` (surface → smoothed marker image).
 //! * [`marching_cubes`] — `vtkMarchingCube` (image → closed, oriented iso-surface).
-//! * [`tetmesh`] — `CGALMeshVolumeFromSurface` / `SurfaceToVolumeMesh` (closed surface → tets).
+//! * [`tetmesh`] — `CGALMeshVolumeFromSurface` / `SurfaceToVolumeMesh` (closed surface → tets), and MSML's
+//!   `TetgenCreateVolumeMesh` / `CGALMeshVolumeFromVoxels` mapped to the same mesher ([`tetmesh::original`]).
 //! * [`extrude`] — `ExtrudeLeafletShell` (leaflet surface → layered prism-split shell).
 //! * [`convert`] — `ConvertVTKToVTU` (also registered as the VTK → VTU converter).
 

@@ -69,6 +69,7 @@ pub mod complex;
 pub mod delaunay;
 pub mod mesher;
 pub mod operator;
+pub mod original;
 pub mod predicates;
 pub mod quality;
 pub mod relocate;

@@ -10,7 +10,7 @@ use msml_geom::io::{read_surface, write_tet_mesh, WriteOptions};
 
 use super::{mesh_volume, MeshQualityReport, MeshingError, MeshingParams};
 
-fn domain(e: MeshingError) -> OperatorError {
+pub(crate) fn domain(e: MeshingError) -> OperatorError {
     match e {
         MeshingError::InvalidParameter { name, value, reason } => {
             OperatorError::param(name, format!("{value} {reason}"))
@@ -25,15 +25,35 @@ fn run_mesher(ctx: &mut TaskContext<'_>, params: &MeshingParams) -> Result<MeshQ
     let surface = read_surface(&input).map_err(|e| OperatorError::file(&input, e))?;
     ctx.check_cancelled()?;
     ctx.progress(0.05);
-    let (mesh, report) = mesh_volume(&surface, params).map_err(|e| match e {
+    let (mesh, report) = mesh_surface(&surface, &input, params)?;
+    write_mesh(ctx, &mesh, &report, params)?;
+    Ok(report)
+}
+
+/// Mesh `surface` (read from `input`, named in errors) with `params`.
+pub(crate) fn mesh_surface(
+    surface: &msml_geom::TriSurface,
+    input: &Path,
+    params: &MeshingParams,
+) -> Result<(msml_geom::TetMesh, MeshQualityReport), OperatorError> {
+    mesh_volume(surface, params).map_err(|e| match e {
         MeshingError::InvalidSurface { code, what } => {
             OperatorError::domain(code, format!("{}: invalid input surface: {what}", input.display()))
         }
         other => domain(other),
-    })?;
+    })
+}
+
+/// Write output `mesh` and its quality side file `<mesh file name>.quality.txt`, and log the report.
+pub(crate) fn write_mesh(
+    ctx: &mut TaskContext<'_>,
+    mesh: &msml_geom::TetMesh,
+    report: &MeshQualityReport,
+    params: &MeshingParams,
+) -> Result<(), OperatorError> {
     ctx.progress(0.9);
     let out = ctx.output_path("mesh")?;
-    write_tet_mesh(&out, &mesh, &WriteOptions::default()).map_err(|e| OperatorError::file(&out, e))?;
+    write_tet_mesh(&out, mesh, &WriteOptions::default()).map_err(|e| OperatorError::file(&out, e))?;
     for line in report.to_string().lines() {
         ctx.info(line);
     }
@@ -56,7 +76,7 @@ fn run_mesher(ctx: &mut TaskContext<'_>, params: &MeshingParams) -> Result<MeshQ
     );
     std::fs::write(&side, format!("{provenance}{report}\n")).map_err(|e| OperatorError::file(&side, e))?;
     ctx.progress(1.0);
-    Ok(report)
+    Ok(())
 }
 
 /// `CGALMeshVolumeFromSurface`: in `surfaceMesh`, out `mesh`; parameters `facetAngle`, `facetSize`,

@@ -1,0 +1,69 @@
+//! "An operator is defined in one place": every registered operator has exactly one alphabet definition, and the
+//! operators whose registration carries theirs (`alphabet = include_str!(…)`) agree with it — name, streaming
+//! inputs, and each typed parameter's name, type and default (`msml_core::params::audit`).
+
+use msml_core::operator::{registered_alphabet, registered_operators};
+use msml_core::params::audit;
+
+// Link every operator crate so that its registrations are collected.
+use msml_example_op as _;
+use msml_generic as _;
+use msml_meshing as _;
+use msml_mvr as _;
+
+#[test]
+fn every_registration_agrees_with_its_alphabet_definition() {
+    let problems: Vec<String> = registered_operators().into_iter().flat_map(audit).collect();
+    assert!(problems.is_empty(), "operators not defined in one place:\n{}", problems.join("\n"));
+}
+
+#[test]
+fn the_converted_crates_carry_their_definitions() {
+    let carried: Vec<String> = registered_alphabet().into_iter().map(|(f, _)| f).collect();
+    for op in [
+        "ExampleGreeting",
+        "ExampleSeriesSum",
+        "ComputeIndicesFromBoxROI",
+        "ComputeIndicesFromMaterialId",
+        "CGALMeshVolumeFromVoxels",
+        "TetgenCreateVolumeMesh",
+        "ExtractSurfaceMesh",
+        "ExtractAllSurfacesByMaterial",
+        "SurfaceMeshVolume",
+        "VoxelizeSurfaceMesh",
+        "SelectVolumesByMaterialID",
+        "GenerateSpheres",
+        "ConvertSTLToVTK",
+        "ExtractPointPositions",
+        "copyFile",
+    ] {
+        assert!(carried.contains(&format!("{op}.xml")), "{op} does not carry its alphabet definition");
+    }
+    // ... and with typed parameters where they have any besides targets.
+    for op in ["ExampleNumbers", "ComputeIndicesFromBoxROI", "GenerateSpheres", "TetgenCreateVolumeMesh"] {
+        let r = registered_operators().into_iter().find(|r| r.name == op).unwrap();
+        assert!(!(r.params)().is_empty(), "{op} reads its parameters untyped");
+    }
+}
+
+#[test]
+fn a_changed_default_is_caught() {
+    // The same registration with the alphabet default of `start` edited: the audit names the mismatch.
+    let r = registered_operators().into_iter().find(|r| r.name == "ExampleNumbers").unwrap();
+    let edited = r
+        .alphabet
+        .unwrap()
+        .replace(r#"name="start" physical="float" default="0""#, r#"name="start" physical="float" default="0.5""#);
+    assert_ne!(edited, r.alphabet.unwrap(), "the fixture text must change");
+    let fake = msml_core::OperatorRegistration {
+        name: r.name,
+        version: r.version,
+        streaming_inputs: r.streaming_inputs,
+        make: r.make,
+        alphabet: Some(Box::leak(edited.into_boxed_str())),
+        params: r.params,
+    };
+    let p = audit(&fake);
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert!(p[0].contains("`start`") && p[0].contains("`0.5`"), "{p:?}");
+}
