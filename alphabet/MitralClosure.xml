@@ -9,7 +9,9 @@
         solver provides it), adaptive load steps. Every converged increment goes to the `results` series (layout of
         the stress series: RenderValve and MvrReport read it). `metrics` is a JSON file with the `closure`, `stress`
         and `chordae` objects of summary.json (definitions valve-closure.md §4, docs/physics.md) plus per-increment
-        curves. Defaults and sources: docs/physics.md "Closure scenario".</meta>
+        curves (pressure, Newton iterations, orifice area, coaptation lengths) and `closure_geometry` (annulus frame,
+        deformed annulus, cut sections: what RenderClosure draws). Every step file also carries `LeafletGap`, the
+        distance [mm] of each surface point to the other leaflet. Defaults and sources: docs/physics.md "Closure scenario".</meta>
     <runtime>
         <rust crate="msml-closure" operator="MitralClosure"/>
     </runtime>

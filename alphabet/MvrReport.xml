@@ -5,7 +5,9 @@
         image links, no scripts; opens offline) in the output folder root. Contents: von Mises max and 95th percentile
         per leaflet at the last step, coaptation area and stress over time, annulus metrics before the repair and
         after it (the annulus landmarks moved with the last step's displacement of their nearest mesh node), ring
-        figures and ring-to-annulus mismatch, and the ring-size sweep table when given. Definitions:
+        figures and ring-to-annulus mismatch, and the ring-size sweep table when given. A closure run (closureMetrics)
+        opens with "Does the valve close?": verdict, atrial view with the orifice, closure figures, coaptation map,
+        cuts, chordae forces per chorda, leaflet stress and stress maps, curves over the load steps. Definitions:
         docs/post-processing.md.</meta>
     <runtime>
         <rust crate="msml-post" operator="MvrReport"/>
@@ -30,6 +32,14 @@
             <meta key="doc">The metrics file of MitralClosure: its closure, stress, chordae objects go into summary.json and
                 the report opens with "Does the valve close?".</meta>
         </arg>
+        <arg name="closureAtrialView" logical="object" physical="png" optional="true">
+            <meta key="doc">RenderClosure's pictures (atrialView, coaptationMap, cuts, chordae, curves): shown in the
+                closure section, which then also carries the von Mises maps of atrialView / sideView.</meta>
+        </arg>
+        <arg name="coaptationMap" logical="object" physical="png" optional="true"/>
+        <arg name="closureCuts" logical="object" physical="png" optional="true"/>
+        <arg name="chordaeChart" logical="object" physical="png" optional="true"/>
+        <arg name="closureCurves" logical="object" physical="png" optional="true"/>
         <arg name="sweepTable" logical="object" physical="file" optional="true">
             <meta key="doc">A CSV table (header row) of a ring-size sweep, shown as is.</meta>
         </arg>

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Fuzzing with cargo-fuzz (libFuzzer + AddressSanitizer): the four msml-geom readers and the MSML parser + checker.
+# Fuzzing with cargo-fuzz (libFuzzer + AddressSanitizer): the four msml-geom readers, the MSML parser + checker and
+# the Abaqus/CalculiX deck reader (msml-abaqus).
 # Works on the stable toolchain: RUSTC_BOOTSTRAP=1 lets it accept the -Z sanitizer flags cargo-fuzz passes.
 #
 # Every target starts from a corpus assembled here: our own small files (fuzz/seeds/TARGET/, committed), the shared
@@ -11,7 +12,7 @@
 #        fuzz/run.sh --runs N [TARGET…]         long run: N executions of each target (all when none is named)
 set -euo pipefail
 cd "$(dirname "$0")"
-ALL=(read_vtk_xml read_legacy_vtk read_stl read_inp check_msml)
+ALL=(read_vtk_xml read_legacy_vtk read_stl read_inp check_msml read_deck)
 MAXLEN=65536
 shared=../../shared
 [ -d "$shared" ] || shared=../shared
@@ -27,6 +28,7 @@ seed() { # TARGET: (re)fill corpus/TARGET with the seeds; keeps what earlier run
     read_legacy_vtk) add "$shared/data/mitral/P0067/msml-reference/mvVolumeMesh3D_CGAL.vtk" ;;
     read_inp) for f in "$shared"/data/mitral/P0067/msml-reference/*.inp; do add "$f"; done ;;
     read_stl) ;;
+    read_deck) ;; # our own decks only (no shared Abaqus deck exists)
     check_msml)
       for f in "$shared"/msml-format/*.msml.xml; do add "$f"; done
       for f in ../scenes/*.msml.xml ../tests/broken/*.msml.xml; do cp -f "$f" "$d/repo_$(basename "$f")"; done ;;

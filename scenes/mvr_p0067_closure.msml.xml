@@ -36,9 +36,13 @@
                        elementOrder="${element_order}" contactPenalty="${contact_penalty}"/>
 
         <RenderValve id="aValvePictures" stressSeries="${aClosure.results}"/>
+        <RenderClosure id="aClosurePictures" results="${aClosure.results}" metrics="${aClosure.metrics}"/>
         <MvrReport id="aReport" stressSeries="${aClosure.results}" closureMetrics="${aClosure.metrics}"
                    atrialView="${aValvePictures.atrialView}" sideView="${aValvePictures.sideView}"
-                   timePlot="${aValvePictures.timePlot}" annulusMetrics="${anMvGeometryAnalyzer.metricsFile}"
+                   timePlot="${aValvePictures.timePlot}" closureAtrialView="${aClosurePictures.atrialView}"
+                   coaptationMap="${aClosurePictures.coaptationMap}" closureCuts="${aClosurePictures.cuts}"
+                   chordaeChart="${aClosurePictures.chordae}" closureCurves="${aClosurePictures.curves}"
+                   annulusMetrics="${anMvGeometryAnalyzer.metricsFile}"
                    segmentation="${input_mv_surf_mesh}"/>
     </workflow>
 </msml:msml>

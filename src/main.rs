@@ -6,6 +6,7 @@ mod cli;
 mod embedded;
 mod post;
 mod run;
+mod scenario_switch;
 mod solve_cmd;
 mod summary;
 mod sweep;

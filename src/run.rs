@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use msml_core::check::{check, CheckOptions};
+use msml_core::check::CheckOptions;
 use msml_core::exec::{dry_run, run_plan, DryRunStatus, RunObserver, RunOptions, RunReport};
 use msml_core::manifest::{TaskEntry, TaskStatus};
 use msml_core::plan::{Plan, PlannedTask};
@@ -142,7 +142,7 @@ pub fn checked_plan(
     exporter: Option<String>,
     strict: bool,
 ) -> Result<Plan, i32> {
-    let outcome = check(&CheckOptions {
+    let switched = crate::scenario_switch::check(CheckOptions {
         file: file.to_path_buf(),
         alphabet_dirs: alphabet.to_vec(),
         embedded_alphabet: crate::embedded::embedded_alphabet(),
@@ -151,6 +151,13 @@ pub fn checked_plan(
         sets,
         is_implemented: None,
     });
+    let outcome = match switched {
+        Ok(s) => s.outcome,
+        Err(e) => {
+            eprintln!("msml: {e}");
+            return Err(EXIT_USAGE);
+        }
+    };
     for d in &outcome.diagnostics {
         eprintln!("{}", d.render());
     }
@@ -201,11 +208,12 @@ pub fn main(args: RunArgs) -> i32 {
             return EXIT_USAGE;
         }
     };
+    let user_sets = sets.clone();
     if let Err(e) = args.common.init_threads(args.jobs) {
         eprintln!("msml run: {e}");
         return EXIT_USAGE;
     }
-    let outcome = check(&CheckOptions {
+    let switched = crate::scenario_switch::check(CheckOptions {
         file: args.file.clone(),
         alphabet_dirs: args.alphabet.clone(),
         embedded_alphabet: crate::embedded::embedded_alphabet(),
@@ -214,14 +222,21 @@ pub fn main(args: RunArgs) -> i32 {
         sets,
         is_implemented: None,
     });
-    let mut plan = match plan_or_exit(&args.file, &outcome) {
+    let (outcome, file) = match switched {
+        Ok(s) => (s.outcome, s.file),
+        Err(e) => {
+            eprintln!("msml run: {e}");
+            return EXIT_USAGE;
+        }
+    };
+    let mut plan = match plan_or_exit(&file, &outcome) {
         Ok(p) => p,
         Err(code) => return code,
     };
     if args.solve {
         plan.environment.solver.request_solve();
     }
-    let mut opts = RunOptions::new(args.out.clone().unwrap_or_else(|| default_out_dir(&args.file)));
+    let mut opts = RunOptions::new(args.out.clone().unwrap_or_else(|| default_out_dir(&file)));
     if let Some(j) = args.jobs {
         opts.jobs = j;
     }
@@ -252,7 +267,7 @@ pub fn main(args: RunArgs) -> i32 {
     observer.clear();
     observer.log_summary(&report);
     print_summary(&report);
-    crate::summary::finish(&report);
+    crate::summary::finish(&report, &user_sets);
     crate::cli::run_exit_code(&report)
 }
 
@@ -336,6 +351,11 @@ impl Progress {
             verbosity: crate::cli::common::Verbosity::Normal,
             log: None,
         }
+    }
+    /// No progress bars (for scenarios run side by side: their bars would interleave).
+    pub(crate) fn plain(mut self) -> Self {
+        self.tty = None;
+        self
     }
     /// Print as much as `v` asks.
     pub(crate) fn verbosity(mut self, v: crate::cli::common::Verbosity) -> Self {

@@ -23,7 +23,13 @@ pub struct CheckArgs {
 
 /// Run `msml check`; returns the exit code (0 clean, 1 errors).
 pub fn main(args: CheckArgs) -> i32 {
-    let outcome = msml_core::check(&args.opts.check_options());
+    let outcome = match crate::scenario_switch::check(args.opts.check_options()) {
+        Ok(s) => s.outcome,
+        Err(e) => {
+            eprintln!("msml check: {e}");
+            return crate::cli::EXIT_USAGE;
+        }
+    };
     match args.format {
         Format::Json => {
             println!("{}", serde_json::to_string_pretty(&diagnostics_json(&outcome.diagnostics)).unwrap_or_default())

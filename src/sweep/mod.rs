@@ -18,6 +18,9 @@
 //! Exit code: 130 if interrupted, else 1 if a scenario was invalid, else 2 if a scenario failed or is missing,
 //! else 0.
 
+/// Version of the `sweep.json` layout (its `schema_version` key).
+pub const SWEEP_SCHEMA_VERSION: u32 = 1;
+
 pub mod scenario;
 pub mod slurm;
 
@@ -27,7 +30,7 @@ use std::sync::Mutex;
 
 use crate::cli::{EXIT_CANCELLED, EXIT_TASK_FAILED};
 use msml_core::cache::write_atomic;
-use msml_core::exec::{dry_run, run_plan, DryRunStatus, QuietObserver, RunOptions};
+use msml_core::exec::{dry_run, run_plan, DryRunStatus, RunOptions};
 use msml_core::manifest::{Manifest, TaskStatus};
 use msml_core::plan::Plan;
 
@@ -183,15 +186,22 @@ impl Sweep {
             print_dry_run(&plan, &opts);
             return Outcome { code: 0, invalid: false };
         }
-        let result = if live {
+        // Every scenario writes its own run log OUT/<scenario>/msml.log (notes and warnings of every task); the
+        // ones run in parallel print only failures on the terminal.
+        let observer = if live {
             println!("== scenario {i} {name}");
-            let observer = crate::run::Progress::new(&plan);
-            let r = run_plan(&plan, &opts, &observer);
-            observer.clear();
-            r
+            crate::run::Progress::new(&plan)
         } else {
-            run_plan(&plan, &opts, &QuietObserver)
+            crate::run::Progress::new(&plan).plain().verbosity(crate::cli::common::Verbosity::Quiet)
         };
+        let observer = observer.with_log(&opts.out_dir, &[]);
+        let result = run_plan(&plan, &opts, &observer);
+        observer.clear();
+        if let Ok(r) = &result {
+            observer.log_summary(r);
+        }
+        drop(observer);
+        self.append_log(i);
         let report = match result {
             Ok(r) => r,
             Err(e) => {
@@ -203,8 +213,25 @@ impl Sweep {
             println!("== scenario {i} {name}");
         }
         crate::run::print_summary(&report);
-        crate::summary::finish(&report);
+        crate::summary::finish(&report, &self.scenarios[i].sets);
         Outcome { code: crate::cli::run_exit_code(&report), invalid: false }
+    }
+
+    /// Append scenario `i`'s run log to the sweep's `OUT/msml.log` (under a header line), so one file holds the
+    /// notes and warnings of every scenario.
+    fn append_log(&self, i: usize) {
+        use std::io::Write as _;
+        static LOCK: Mutex<()> = Mutex::new(());
+        let Ok(text) = std::fs::read_to_string(self.scenario_dir(i).join("msml.log")) else { return };
+        let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        let path = self.root.join("msml.log");
+        let appended = std::fs::OpenOptions::new().create(true).append(true).open(&path).and_then(|mut f| {
+            writeln!(f, "== scenario {i} {}", self.scenarios[i].name)?;
+            f.write_all(text.as_bytes())
+        });
+        if let Err(e) = appended {
+            eprintln!("warning: cannot append to the sweep log {}: {e}", path.display());
+        }
     }
 
     /// The sweep.json entry of scenario `i`, from its folder's manifest; `extra` fields are merged in.
@@ -239,6 +266,7 @@ impl Sweep {
         let records: Vec<serde_json::Value> =
             (0..self.scenarios.len()).map(|i| self.record(i, extra.get(i).and_then(|e| e.as_ref()))).collect();
         let doc = serde_json::json!({
+            "schema_version": SWEEP_SCHEMA_VERSION,
             "file": self.args.file,
             "cache_dir": self.cache_dir,
             "executor": format!("{:?}", self.args.executor).to_lowercase(),
@@ -372,6 +400,15 @@ fn worst(codes: impl IntoIterator<Item = i32>) -> i32 {
 fn run_local(sweep: &Sweep) -> i32 {
     let n = sweep.scenarios.len();
     println!("msml sweep: {n} scenarios, cache {}", sweep.cache_dir.display());
+    if !sweep.args.dry_run {
+        // The sweep's log starts afresh; each scenario's log is appended when it finishes.
+        let head = format!("msml {} — {}\n", env!("CARGO_PKG_VERSION"), std::env::args().collect::<Vec<_>>().join(" "));
+        if let Err(e) =
+            std::fs::create_dir_all(&sweep.root).and_then(|_| std::fs::write(sweep.root.join("msml.log"), head))
+        {
+            eprintln!("warning: cannot write the sweep log: {e}");
+        }
+    }
     let mut outcomes: Vec<Outcome> = Vec::with_capacity(n);
     // The first scenario runs alone and fills the shared cache with every task that does not depend on the swept
     // values; the others then run at most --max-parallel at a time (each with a share of the cores).

@@ -191,6 +191,38 @@ pub fn balance_residual(
     }
 }
 
+/// Gap map \[mm\]: for every surface point of one leaflet only, the distance to the other leaflet's surface
+/// (what the coaptation map shows while the solver has no contact pressure); 0 for points of both leaflets (the
+/// welded commissures), NaN for points on no surface triangle (the inner layers of the shell).
+pub fn leaflet_gap(s: &LeafletSurface) -> Vec<f64> {
+    let mut owner = vec![0u8; s.points.len()];
+    for (t, tri) in s.triangles.iter().enumerate() {
+        let bit = if s.leaflet[t] == Leaflet::Anterior { 1 } else { 2 };
+        for &v in tri {
+            owner[v] |= bit;
+        }
+    }
+    let mut gap: Vec<f64> = owner.iter().map(|&o| if o == 3 { 0.0 } else { f64::NAN }).collect();
+    let points: Vec<msml_geom::P3> = s.points.iter().map(|p| msml_geom::P3::new(p[0], p[1], p[2])).collect();
+    for (other, bit) in [(Leaflet::Posterior, 1u8), (Leaflet::Anterior, 2u8)] {
+        let surf = msml_geom::TriSurface {
+            points: points.clone(),
+            triangles: (0..s.triangles.len())
+                .filter(|&t| s.leaflet[t] == other)
+                .map(|t| s.triangles[t].map(|v| v as u32))
+                .collect(),
+            ..Default::default()
+        };
+        let Ok(loc) = msml_geom::query::SurfaceLocator::new(&surf) else { continue };
+        for (v, &o) in owner.iter().enumerate() {
+            if o == bit {
+                gap[v] = loc.closest_point(&points[v]).dist2.sqrt();
+            }
+        }
+    }
+    gap
+}
+
 /// Everything the metrics need, on the deformed configuration at peak pressure.
 #[derive(Debug, Clone)]
 pub struct ClosureInput<'a> {
@@ -561,6 +593,29 @@ pub(crate) mod tests {
         assert!(!c.closed && (c.regurgitant_orifice_area_mm2 - want).abs() < 24.0 * 0.1 + 0.1, "{c:?}");
         assert!((c.max_free_edge_gap_mm - 2.0).abs() <= 0.1 + 1e-9, "{}", c.max_free_edge_gap_mm);
         assert_eq!(c.coaptation_length_mm.min, 0.0);
+    }
+
+    #[test]
+    fn gap_between_two_parallel_plates() {
+        // Anterior plate at z = 0, posterior plate at z = 1.5 over the same square: every point 1.5 mm from the
+        // other leaflet; a shared point (both leaflets) reads 0, a point on no triangle NaN.
+        let mut s = plate((0.0, 4.0), (0.0, 4.0), 4, 4, |_, _| 0.0, Leaflet::Anterior, Side::Atrial);
+        s.append(&plate((0.0, 4.0), (0.0, 4.0), 4, 4, |_, _| 1.5, Leaflet::Posterior, Side::Atrial));
+        s.points.push([9.0, 9.0, 9.0]);
+        let g = leaflet_gap(&s);
+        assert!(g[..50].iter().all(|&d| (d - 1.5).abs() < 1e-12), "{g:?}");
+        assert!(g[50].is_nan());
+        // Move the posterior plate sideways by 6 mm: the corner nearest to the anterior plate is √(2² + 1.5²) away.
+        for p in s.points[25..50].iter_mut() {
+            p[0] += 6.0;
+        }
+        let g = leaflet_gap(&s);
+        assert!((g[25] - (4.0f64 + 2.25).sqrt()).abs() < 1e-12, "{}", g[25]);
+        // Weld point 0 into the posterior leaflet: it belongs to both.
+        s.triangles.push([0, 25, 26]);
+        s.leaflet.push(Leaflet::Posterior);
+        s.side.push(Side::Atrial);
+        assert_eq!(leaflet_gap(&s)[0], 0.0);
     }
 
     #[test]

@@ -1,8 +1,10 @@
 //! The `MitralClosure` operator: reads the layered leaflet shell (with fibres), the ring Dirichlet data and the
 //! chordae, runs [`crate::run::run_closure`], streams every converged increment as a result series in the layout
 //! of the stress series (deformed mesh, `u0..u2`, `displacement`, Cauchy `vonMises` / `maxPrincipal` per point and
-//! cell, `LeafletId`, `ContactPressure`; `.series.json` sidecar) so `RenderValve` and `MvrReport` read it, and
-//! writes the closure metrics JSON (`closure`, `stress`, `chordae` objects of summary.json plus per-step curves).
+//! cell, `LeafletId`, `ContactPressure`, `LeafletGap`; `.series.json` sidecar) so `RenderValve`, `RenderClosure`
+//! and `MvrReport` read it, and writes the closure metrics JSON (`closure`, `stress`, `chordae` objects of
+//! summary.json, per-step curves with the orifice area and coaptation lengths, and `closure_geometry` for the
+//! pictures).
 
 use std::path::Path;
 
@@ -11,9 +13,65 @@ use msml_core::{Operator, OperatorError, TaskContext, Value};
 use msml_geom::series::{LeafletFigures, SeriesIndex, SeriesStep};
 use msml_geom::{CellKind, DataArray, UnstructuredGrid, P3, V3};
 
+use crate::cuts::{cut_all, CoaptationLengths};
+use crate::frame::AnnulusFrame;
+use crate::raster::Raster;
 use crate::run::{run_closure, ClosureModel, ClosureParams};
 use crate::stress::{von_mises, weighted_percentile};
-use crate::{coaptation_area, Leaflet};
+use crate::{coaptation_area, leaflet_gap, ClosureReport, Leaflet, LeafletSurface};
+
+/// Version of the metrics file's layout (`closure`, `stress`, `chordae`, `closure_steps`, `closure_solver`,
+/// `closure_geometry`); raised when a key changes meaning.
+pub const METRICS_SCHEMA_VERSION: u32 = 1;
+
+/// Orifice area \[mm²\] and coaptation lengths of one increment (the curves of the report), with the definitions
+/// of [`crate::evaluate`] on that increment's deformed annulus; `None` when the annulus is degenerate.
+fn step_metrics(
+    surface: &LeafletSurface,
+    contact_pressure: &[f64],
+    annulus: &[[f64; 3]],
+    commissure: usize,
+) -> Option<(f64, CoaptationLengths)> {
+    let frame = AnnulusFrame::new(annulus, 0, commissure).ok()?;
+    let raster = Raster::new(&frame, annulus, surface, 0.1).ok()?;
+    let cuts = cut_all(surface, contact_pressure, &frame, annulus);
+    Some((raster.orifice_area(), CoaptationLengths::from_cuts(&cuts)))
+}
+
+/// What the report's closure pictures draw, at the last increment: the annulus frame, the deformed annulus
+/// curve, the three cuts (leaflet sections as `[leaflet (0 anterior, 1 posterior), y0, z0, y1, z1, χ0, χ1]` in
+/// the cut's (y anterior, z atrial) plane \[mm\], annulus crossings, coaptation point and lengths) and the
+/// papillary tip (0 anterolateral, 1 posteromedial) of each chorda; `annulus` is the deformed annulus curve.
+fn geometry_json(r: &ClosureReport, annulus: &[[f64; 3]], tip_index: &[usize]) -> serde_json::Value {
+    let f = &r.frame;
+    let cuts: Vec<serde_json::Value> = r
+        .cuts
+        .iter()
+        .map(|c| {
+            let segments: Vec<[f64; 7]> = c
+                .segments
+                .iter()
+                .map(|s| {
+                    let l = if s.leaflet == Leaflet::Posterior { 1.0 } else { 0.0 };
+                    [l, s.ends[0][0], s.ends[0][1], s.ends[1][0], s.ends[1][1], s.chi[0], s.chi[1]]
+                })
+                .collect();
+            serde_json::json!({
+                "name": c.name, "x_mm": c.x, "annulus_yz_mm": c.annulus, "segments": segments,
+                "coaptation_point_yz_mm": c.coaptation_point, "contact_length_mm": c.contact_length,
+                "coaptation_length_mm": c.coaptation_length, "coaptation_depth_mm": c.coaptation_depth,
+                "tenting_height_mm": c.tenting_height, "tenting_area_mm2": c.tenting_area,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "frame": {"origin_mm": f.origin, "normal": f.normal, "e1": f.e1, "e2": f.e2,
+                  "commissural_width_mm": f.commissural_width},
+        "annulus_mm": annulus,
+        "cuts": cuts,
+        "chordae_tip": tip_index,
+    })
+}
 
 fn ints(ctx: &TaskContext<'_>, port: &str) -> Result<Vec<usize>, OperatorError> {
     ctx.input_list_i64(port)?
@@ -36,8 +94,8 @@ fn triples(ctx: &TaskContext<'_>, port: &str) -> Result<Vec<[f64; 3]>, OperatorE
     Ok(v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
 }
 
-/// Read the model from the ports.
-fn model(ctx: &TaskContext<'_>) -> Result<ClosureModel, OperatorError> {
+/// Read the model from the ports (and the papillary tip, 0 or 1, of each chorda).
+fn model(ctx: &TaskContext<'_>) -> Result<(ClosureModel, Vec<usize>), OperatorError> {
     let path = ctx.input_path("mesh")?.to_path_buf();
     let mesh = msml_geom::io::read_tet_mesh_lenient(&path).map_err(|e| OperatorError::file(&path, e))?;
     let name = path.display().to_string();
@@ -103,18 +161,24 @@ fn model(ctx: &TaskContext<'_>) -> Result<ClosureModel, OperatorError> {
             ),
         });
     }
-    Ok(ClosureModel {
-        nodes: mesh.points.iter().map(|p| [p.x, p.y, p.z]).collect(),
-        tets: mesh.tets.iter().map(|t| t.map(|v| v as usize)).collect(),
-        tet_leaflet: leaflet.iter().map(|&l| if l == 18 { Leaflet::Posterior } else { Leaflet::Anterior }).collect(),
-        fibres: fib.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
-        atrial_node: layer.iter().map(|&l| l == top).collect(),
-        ring_nodes,
-        ring_displacements,
-        annulus_curve,
-        commissure_index,
-        chordae: points.iter().zip(&tip_index).zip(&rest).map(|((p, &t), &r)| (*p, tips[t], r)).collect(),
-    })
+    Ok((
+        ClosureModel {
+            nodes: mesh.points.iter().map(|p| [p.x, p.y, p.z]).collect(),
+            tets: mesh.tets.iter().map(|t| t.map(|v| v as usize)).collect(),
+            tet_leaflet: leaflet
+                .iter()
+                .map(|&l| if l == 18 { Leaflet::Posterior } else { Leaflet::Anterior })
+                .collect(),
+            fibres: fib.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+            atrial_node: layer.iter().map(|&l| l == top).collect(),
+            ring_nodes,
+            ring_displacements,
+            annulus_curve,
+            commissure_index,
+            chordae: points.iter().zip(&tip_index).zip(&rest).map(|((p, &t), &r)| (*p, tips[t], r)).collect(),
+        },
+        tip_index,
+    ))
 }
 
 fn params(ctx: &TaskContext<'_>) -> Result<ClosureParams, OperatorError> {
@@ -143,7 +207,7 @@ pub struct MitralClosure;
 
 impl Operator for MitralClosure {
     fn run(&self, ctx: &mut TaskContext<'_>) -> Result<(), OperatorError> {
-        let m = model(ctx)?;
+        let (m, tip_index) = model(ctx)?;
         let p = params(ctx)?;
         let out_pvd = ctx
             .final_output_path("results")
@@ -167,6 +231,7 @@ impl Operator for MitralClosure {
         let tets = m.tets.clone();
         let nodes = m.nodes.clone();
         let mut count = 0u32;
+        let mut last_annulus: Vec<[f64; 3]> = Vec::new();
         let outcome = run_closure(&m, &p, |step, surface| {
             let st = step.state;
             let u: Vec<V3> = (0..n_nodes_p1)
@@ -217,6 +282,9 @@ impl Operator for MitralClosure {
                 vec![0.0; n_nodes_p1]
             };
             g.point_data.set(DataArray::float64("ContactPressure", cp.clone()));
+            // The gap map (what the coaptation map shows until the solver has contact): distance to the other
+            // leaflet's surface [mm].
+            g.point_data.set(DataArray::float64("LeafletGap", leaflet_gap(surface)));
             g.cell_data.set(DataArray::float64("vonMises", cell_vm));
             g.cell_data.set(DataArray::float64("maxPrincipal", cell_pr));
             let rel = format!("{stem}_steps/step_{count:04}.vtu");
@@ -249,11 +317,18 @@ impl Operator for MitralClosure {
                 leaflets: vec![fig(17), fig(18)],
             });
             meta.write_sidecar(&out_pvd).map_err(|e| e.to_string())?;
+            let annulus: Vec<[f64; 3]> = m.annulus_curve.iter().map(|&i| surface.points[i]).collect();
+            last_annulus.clone_from(&annulus);
+            let (orifice, lengths) = match step_metrics(surface, &cp, &annulus, m.commissure_index) {
+                Some((o, l)) => (serde_json::json!(o), serde_json::json!(l)),
+                None => (serde_json::Value::Null, serde_json::Value::Null),
+            };
             curves.push(serde_json::json!({
                 "time": step.time, "step": step.step, "increment": step.increment, "pressure_kpa": step.pressure_kpa,
                 "newton_iterations": step.iterations, "coaptation_area_mm2": coapt,
                 "chordae_total_n": st.cable_forces.iter().sum::<f64>() * 1e-3,
                 "max_penetration_mm": st.max_penetration,
+                "regurgitant_orifice_area_mm2": orifice, "coaptation_length_mm": lengths,
             }));
             count += 1;
             Ok(())
@@ -292,6 +367,12 @@ impl Operator for MitralClosure {
         ));
         let mut doc = outcome.report.to_json();
         let obj = doc.as_object_mut().expect("object");
+        obj.insert("schema_version".into(), serde_json::json!(METRICS_SCHEMA_VERSION));
+        obj.insert("closure_geometry".into(), geometry_json(&outcome.report, &last_annulus, &tip_index));
+        // Which papillary muscle each chorda runs to (0 anterolateral, 1 posteromedial), for the report's table.
+        if let Some(c) = obj.get_mut("chordae").and_then(|c| c.as_object_mut()) {
+            c.insert("tip_index".into(), serde_json::json!(tip_index));
+        }
         obj.insert("closure_steps".into(), serde_json::Value::Array(curves));
         obj.insert(
             "closure_solver".into(),

@@ -130,6 +130,7 @@ registry! {
     E459 "msml-post" "a result file cannot be written, or its mesh has no points" "Writing a stress file failed (disk, permissions), or a result mesh to post-process is empty.";
     E460 "msml-post" "no usable `VertexIDs` labels on the valve surface" "The report locates the annulus from the `VertexIDs` labels 0–15; the input surface lacks the array or some landmarks.";
     E461 "msml-post" "a later step's mesh differs from the first step's" "A VTKHDF result series stores one static mesh and per-step fields; a step whose points or cells differ from the first step cannot join it. Write the series with `--format pvd` (one .vtu per step), or post-process the runs with different meshes separately.";
+    E462 "msml-post" "the closure pictures' inputs are not a MitralClosure result" "RenderClosure reads MitralClosure's metrics file (`closure`, `closure_geometry`) and its result series (point arrays `LeafletId`, `ContactPressure`, `LeafletGap`); one of them is missing. Connect the `results` and `metrics` ports of a MitralClosure task.";
 
     // ---- msml-mvr (E500–E519) ----
     E501 "msml-mvr" "missing or malformed `VertexIDs` array" "The MVR algorithms need the segmentation's `VertexIDs` point labels (landmarks 0–16, leaflets 17/18). The array is absent, has the wrong length or a non-integer type.";

@@ -65,6 +65,10 @@ pub struct LeafletFigures {
     pub p95_von_mises_kpa: f64,
 }
 
+/// Version of the `series.json` layout, written as its `schema_version` key (readers ignore the key: a sidecar
+/// without it, from an older msml, reads the same).
+pub const SERIES_SCHEMA_VERSION: u32 = 1;
+
 /// The `series.json` sidecar.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct SeriesIndex {
@@ -106,7 +110,11 @@ impl SeriesIndex {
     /// Write the sidecar of the `.pvd` at `pvd`, atomically. (The `.pvd` itself and the completion marker are
     /// written by the producer's `msml_core::stream::SeriesWriter`.)
     pub fn write_sidecar(&self, pvd: &Path) -> Result<(), SeriesError> {
-        let json = serde_json::to_string_pretty(self).expect("series index serialises");
+        let mut v = serde_json::to_value(self).expect("series index serialises");
+        if let Some(o) = v.as_object_mut() {
+            o.insert("schema_version".into(), serde_json::json!(SERIES_SCHEMA_VERSION));
+        }
+        let json = serde_json::to_string_pretty(&v).expect("series index serialises");
         write_atomic(&Self::sidecar_path(pvd), json.as_bytes())
     }
 }
@@ -154,6 +162,9 @@ mod tests {
         assert_eq!(SeriesIndex::sidecar_path(&pvd), dir.path().join("run.series.json"));
         let back = SeriesIndex::read(&SeriesIndex::sidecar_path(&pvd)).unwrap();
         assert_eq!(back, idx);
+        let raw: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(SeriesIndex::sidecar_path(&pvd)).unwrap()).unwrap();
+        assert_eq!(raw["schema_version"], serde_json::json!(SERIES_SCHEMA_VERSION));
         // no temporaries left behind
         let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert_eq!(names.len(), 1, "{names:?}");

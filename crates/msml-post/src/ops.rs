@@ -513,6 +513,9 @@ impl Operator for MvrReport {
         if let Some(m) = opt_json(ctx, "closureMetrics")? {
             crate::closure_section::merge(&mut summary, &m);
         }
+        if let Some(o) = summary.as_object_mut() {
+            o.insert("schema_version".into(), serde_json::json!(crate::report::SUMMARY_SCHEMA_VERSION));
+        }
         let sweep = match ctx.input_opt("sweepTable") {
             Some(Value::File(p)) => Some(crate::report::Table::parse_csv(
                 &std::fs::read_to_string(p).map_err(|e| OperatorError::file(p, e))?,
@@ -521,9 +524,16 @@ impl Operator for MvrReport {
         };
         let out_dir = ctx.out_dir().to_path_buf();
         let mut figures = Vec::new();
+        let mut closure_figures = Vec::new();
+        let closure = summary.get("closure").is_some();
         for (port, caption) in [
+            ("closureAtrialView", "Seen from the atrium at peak pressure: the regurgitant orifice in red"),
+            ("coaptationMap", "Coaptation map of both leaflets"),
+            ("closureCuts", "A1P1 / A2P2 / A3P3 cuts: the contact zone in red is the coaptation length"),
+            ("chordaeChart", "Chordae forces per chorda"),
             ("atrialView", "Deformed valve coloured by von Mises stress, seen from the atrium"),
             ("sideView", "Side view"),
+            ("closureCurves", "Pressure, orifice area and coaptation length over the load steps"),
             ("timePlot", "Coaptation area and peak stress over time"),
         ] {
             if let Some(Value::File(p)) = ctx.input_opt(port).cloned() {
@@ -538,11 +548,20 @@ impl Operator for MvrReport {
                         name
                     }
                 };
-                figures.push(crate::report::Figure { caption: caption.into(), href });
+                let fig = crate::report::Figure { caption: caption.into(), href };
+                // A closure report shows its pictures (the stress maps included) in the closure section.
+                if crate::closure_section::FIGURE_PORTS.contains(&port) && closure {
+                    closure_figures.push((port, fig));
+                } else {
+                    figures.push(fig);
+                }
             }
         }
-        let html =
-            crate::closure_section::insert(&crate::report::render_html(&summary, &figures, sweep.as_ref()), &summary);
+        let page = |figures: &[crate::report::Figure], closure_figures: &[(&str, crate::report::Figure)]| {
+            let html = crate::report::render_html(&summary, figures, sweep.as_ref());
+            crate::closure_section::insert(&html, &summary, closure_figures)
+        };
+        let html = page(&figures, &closure_figures);
         let text = crate::report::to_pretty(&summary);
         let sp = ctx.side_file("summary.json")?;
         std::fs::write(&sp, &text).map_err(|e| OperatorError::file(&sp, e))?;
@@ -556,20 +575,17 @@ impl Operator for MvrReport {
             Some(t) => {
                 // The port's own copy: links relative to its folder.
                 let dir = t.parent().unwrap_or(&out_dir).to_path_buf();
-                let figs: Vec<_> = figures
-                    .iter()
-                    .map(|f| {
-                        let abs = out_dir.join(&f.href);
-                        crate::report::Figure {
-                            caption: f.caption.clone(),
-                            href: relative_href(&abs, &dir).unwrap_or_else(|| f.href.clone()),
-                        }
-                    })
-                    .collect();
+                let rel = |f: &crate::report::Figure| {
+                    let abs = out_dir.join(&f.href);
+                    crate::report::Figure {
+                        caption: f.caption.clone(),
+                        href: relative_href(&abs, &dir).unwrap_or_else(|| f.href.clone()),
+                    }
+                };
+                let figs: Vec<_> = figures.iter().map(rel).collect();
+                let cfigs: Vec<_> = closure_figures.iter().map(|(k, f)| (*k, rel(f))).collect();
                 let p = ctx.output_path("report")?;
-                let page = crate::report::render_html(&summary, &figs, sweep.as_ref());
-                std::fs::write(&p, crate::closure_section::insert(&page, &summary))
-                    .map_err(|e| OperatorError::file(&p, e))?;
+                std::fs::write(&p, page(&figs, &cfigs)).map_err(|e| OperatorError::file(&p, e))?;
             }
             None => ctx.set_output("report", Value::File(root_html)),
         }

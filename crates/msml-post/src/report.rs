@@ -11,6 +11,9 @@ use std::fmt::Write as _;
 use msml_geom::{P3, V3};
 use serde_json::{json, Map, Value as Json};
 
+/// Version of the `summary.json` layout (its `schema_version` key); raised when a key changes meaning.
+pub const SUMMARY_SCHEMA_VERSION: u32 = 1;
+
 /// Number of annulus landmarks (VertexIDs 0..15).
 pub const N_LANDMARKS: usize = 16;
 
