@@ -23,7 +23,9 @@
 //! Output every `VisPerXTs` steps (ts = 0 included): `<prefix>_solution_np1_RefLvl0_Tstep.<ts:04>.vtu` with point
 //! arrays `u0,u1,u2` and `displacement`, `LeafletId` (17/18, 0 elsewhere) and cell array `Material Id`, listed in
 //! `<prefix>_solution.pvd` and its `.series.json` sidecar (material, contact area per step), written atomically
-//! step by step (the streaming protocol of `msml_core::stream`).
+//! step by step (the streaming protocol of `msml_core::stream`). With [`ResultFormat::VtkHdf`] (the default of
+//! `msml solve`) one `<prefix>_solution.vtkhdf` instead: the mesh, `LeafletId` and `Material Id` once, `displacement`
+//! per output step, the material as field data (`MaterialLambda`, `MaterialMu` \[kPa\]), the same sidecar.
 
 use std::path::{Component, Path, PathBuf};
 use std::time::Instant;
@@ -34,6 +36,7 @@ use msml_fem::{
     Analysis, ContactConfig, FemMesh, LinearSolver, Material, NodeConstraint, PointForce, PointTarget, Preconditioner,
     PressureLoad, Problem, RampSchedule, RayleighDamping, RunError, RunOptions, TimeProfile,
 };
+use msml_geom::io::vtkhdf::{FieldValue, VtkHdfOptions, VtkHdfSeriesWriter};
 use msml_geom::io::{read_grid, WriteOptions};
 use msml_geom::series::{SeriesIndex, SeriesMaterial, SeriesStep};
 use msml_geom::{CellKind, DataArray, UnstructuredGrid, P3};
@@ -113,9 +116,9 @@ pub struct SolveHooks<'a> {
 /// What a run produced.
 #[derive(Debug, Clone)]
 pub struct SolveOutcome {
-    /// The `.pvd` index of the result series.
+    /// The result series: the `.pvd` index ([`ResultFormat::Pvd`]) or the `.vtkhdf` file.
     pub index: PathBuf,
-    /// Result files in step order.
+    /// Result files in step order (the one `.vtkhdf` file for [`ResultFormat::VtkHdf`]).
     pub files: Vec<PathBuf>,
     /// Time steps taken.
     pub steps: usize,
@@ -161,8 +164,42 @@ pub fn series_index_path(scene: &Hf3Scene, scene_dir: &Path) -> Result<PathBuf, 
     Ok(dir.join(format!("{}_solution.pvd", result_base_name(scene))))
 }
 
-/// Solve the scene file at `path` (mesh and BC data resolved against its folder).
+/// How the solver writes its result series.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ResultFormat {
+    /// `<prefix>_solution.pvd` and one `.vtu` per output step (the whole mesh, `u0,u1,u2` and `displacement`),
+    /// listed as soon as it is written (the streaming protocol the workflow's post-processing follows).
+    #[default]
+    Pvd,
+    /// `<prefix>_solution.vtkhdf` (VTKHDF 2.2, [`msml_geom::io::vtkhdf`]): the mesh, `LeafletId` and `Material Id`
+    /// once, `displacement` per step (the HiFlow3 names `u0,u1,u2` only in the `.pvd` format), the material as
+    /// field data; the file appears when the run ends.
+    VtkHdf {
+        /// Store the displacement as Float32.
+        float32: bool,
+    },
+}
+
+/// The result series the solver writes for `scene` in `format` (`<prefix>_solution.pvd` or `.vtkhdf`).
+pub fn series_path(scene: &Hf3Scene, scene_dir: &Path, format: ResultFormat) -> Result<PathBuf, SolveError> {
+    let pvd = series_index_path(scene, scene_dir)?;
+    Ok(match format {
+        ResultFormat::Pvd => pvd,
+        ResultFormat::VtkHdf { .. } => pvd.with_extension("vtkhdf"),
+    })
+}
+
+/// Solve the scene file at `path` (mesh and BC data resolved against its folder), `.pvd` output.
 pub fn solve_scene_file(path: &Path, hooks: &mut SolveHooks<'_>) -> Result<SolveOutcome, SolveError> {
+    solve_scene_file_as(path, hooks, ResultFormat::Pvd)
+}
+
+/// [`solve_scene_file`] with the result series in `format`.
+pub fn solve_scene_file_as(
+    path: &Path,
+    hooks: &mut SolveHooks<'_>,
+    format: ResultFormat,
+) -> Result<SolveOutcome, SolveError> {
     let (scene, warnings) = Hf3Scene::read(path)?;
     for w in warnings {
         (hooks.log)(&format!("{}:{}:{}: warning: {}", path.display(), w.line, w.column, w.message));
@@ -170,7 +207,7 @@ pub fn solve_scene_file(path: &Path, hooks: &mut SolveHooks<'_>) -> Result<Solve
     let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     let bc_path = inside(&dir, &scene.bc_data_filename, "Mesh/BCdataFilename")?;
     let bc = BcData::read(&bc_path)?;
-    solve(&scene, &bc, &dir, hooks)
+    solve_as(&scene, &bc, &dir, hooks, format)
 }
 
 /// Build the mesh: tets (material 10 or any) and boundary facets with their materials from an `.inp` / `.vtu` grid
@@ -308,12 +345,23 @@ pub fn chordae_forces(mesh: &FemMesh, forces: &[([f64; 3], [f64; 3])], scale: f6
         .collect()
 }
 
-/// Solve `scene` with `bc`; paths in the scene are relative to `scene_dir`.
+/// Solve `scene` with `bc`; paths in the scene are relative to `scene_dir`; `.pvd` output.
 pub fn solve(
     scene: &Hf3Scene,
     bc: &BcData,
     scene_dir: &Path,
     hooks: &mut SolveHooks<'_>,
+) -> Result<SolveOutcome, SolveError> {
+    solve_as(scene, bc, scene_dir, hooks, ResultFormat::Pvd)
+}
+
+/// [`solve`] with the result series in `format`.
+pub fn solve_as(
+    scene: &Hf3Scene,
+    bc: &BcData,
+    scene_dir: &Path,
+    hooks: &mut SolveHooks<'_>,
+    format: ResultFormat,
 ) -> Result<SolveOutcome, SolveError> {
     let start = Instant::now();
     if scene.initial_ref_level != 0 {
@@ -462,9 +510,18 @@ pub fn solve(
     let options = RunOptions { linear_solver, output_every: scene.vis_per_x_ts.max(1) as usize, ..Default::default() };
 
     // Output series.
-    let index = series_index_path(scene, scene_dir)?;
+    let index = series_path(scene, scene_dir, format)?;
     let base = result_base_name(scene);
-    let mut writer = SeriesWriter::create(&index).map_err(|e| SolveError::Output(e.to_string()))?;
+    let out_err = |e: &dyn std::fmt::Display| SolveError::Output(e.to_string());
+    let mut writer = match format {
+        ResultFormat::Pvd => Output::Pvd(SeriesWriter::create(&index).map_err(|e| out_err(&e))?),
+        ResultFormat::VtkHdf { float32 } => {
+            if let Some(d) = index.parent() {
+                std::fs::create_dir_all(d).map_err(|e| out_err(&format!("{}: {e}", d.display())))?;
+            }
+            Output::VtkHdf { float32, writer: None }
+        }
+    };
     let mut meta = SeriesIndex {
         material: Some(SeriesMaterial { lambda_kpa: scene.lambda, mu_kpa: scene.mu }),
         ..Default::default()
@@ -503,24 +560,55 @@ pub fn solve(
                 return Err(SolveError::Cancelled);
             }
             let u = state.displacement;
-            let mut g = template.clone();
-            for k in 0..3 {
-                g.point_data.set(DataArray::float64(format!("u{k}"), u.iter().map(|d| d[k]).collect()));
-            }
             let vecs: Vec<msml_geom::V3> = u.iter().map(|d| msml_geom::V3::new(d[0], d[1], d[2])).collect();
-            g.point_data.set(DataArray::vectors("displacement", &vecs));
-            let name = format!("{base}_solution_np1_RefLvl{ref_lvl}_Tstep.{:04}.vtu", state.step);
-            writer
-                .add_step(state.time, &name, |tmp| {
-                    msml_geom::io::write_vtu_with_field_data(
-                        tmp,
-                        &g,
-                        &step_field_data(&g, state.time),
-                        &WriteOptions::default(),
-                    )
-                    .map_err(|e| OperatorError::file(tmp, e))
-                })
-                .map_err(|e| SolveError::Output(e.to_string()))?;
+            let name = match &mut writer {
+                Output::Pvd(writer) => {
+                    let mut g = template.clone();
+                    for k in 0..3 {
+                        g.point_data.set(DataArray::float64(format!("u{k}"), u.iter().map(|d| d[k]).collect()));
+                    }
+                    g.point_data.set(DataArray::vectors("displacement", &vecs));
+                    let name = format!("{base}_solution_np1_RefLvl{ref_lvl}_Tstep.{:04}.vtu", state.step);
+                    writer
+                        .add_step(state.time, &name, |tmp| {
+                            msml_geom::io::write_vtu_with_field_data(
+                                tmp,
+                                &g,
+                                &step_field_data(&g, state.time),
+                                &WriteOptions::default(),
+                            )
+                            .map_err(|e| OperatorError::file(tmp, e))
+                        })
+                        .map_err(|e| SolveError::Output(e.to_string()))?;
+                    name
+                }
+                Output::VtkHdf { float32, writer } => {
+                    if writer.is_none() {
+                        let field = [
+                            FieldValue {
+                                name: "MaterialLambda".into(),
+                                values: vec![scene.lambda],
+                                unit: Some("kPa".into()),
+                            },
+                            FieldValue { name: "MaterialMu".into(), values: vec![scene.mu], unit: Some("kPa".into()) },
+                        ];
+                        let units = [("displacement", "mm"), ("LeafletId", "1"), ("Material Id", "1")];
+                        let opts = VtkHdfOptions { float32: *float32, deflate: None };
+                        *writer = Some(
+                            VtkHdfSeriesWriter::create(&index, &template, &field, &units, opts)
+                                .map_err(|e| SolveError::Output(e.to_string()))?,
+                        );
+                    }
+                    let mut pd = template.point_data.clone();
+                    pd.arrays.insert(0, DataArray::vectors("displacement", &vecs));
+                    writer
+                        .as_mut()
+                        .expect("created above")
+                        .add_step(state.time, &pd, &template.cell_data)
+                        .map_err(|e| SolveError::Output(e.to_string()))?;
+                    index.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+                }
+            };
             let max_u = vecs.iter().map(|v| v.norm()).fold(0.0, f64::max);
             let area = problem.contact.as_ref().map(|_| state.contact.area);
             last_area = state.contact.area;
@@ -545,9 +633,21 @@ pub fn solve(
         Err(RunError::Fem(e)) => return Err(SolveError::Fem(e.to_string())),
         Err(RunError::Output { source, .. }) => return Err(source),
     };
-    meta.complete = true;
-    meta.write_sidecar(&index).map_err(|e| SolveError::Output(e.to_string()))?;
-    let files = writer.finish().map_err(|e| SolveError::Output(e.to_string()))?;
+    let files = match writer {
+        Output::Pvd(w) => {
+            meta.complete = true;
+            meta.write_sidecar(&index).map_err(|e| SolveError::Output(e.to_string()))?;
+            w.finish().map_err(|e| SolveError::Output(e.to_string()))?
+        }
+        Output::VtkHdf { writer, .. } => {
+            let w = writer.ok_or_else(|| SolveError::Output("no output step was written".into()))?;
+            let path = w.finish().map_err(|e| SolveError::Output(e.to_string()))?;
+            // The sidecar says `complete` only once the series file exists.
+            meta.complete = true;
+            meta.write_sidecar(&index).map_err(|e| SolveError::Output(e.to_string()))?;
+            vec![path]
+        }
+    };
     Ok(SolveOutcome {
         index,
         files,
@@ -561,6 +661,12 @@ pub fn solve(
         stepping_seconds: summary.stepping_seconds,
         factor_entries: summary.factor_entries,
     })
+}
+
+/// The solver's result writer in its [`ResultFormat`].
+enum Output {
+    Pvd(SeriesWriter),
+    VtkHdf { float32: bool, writer: Option<VtkHdfSeriesWriter> },
 }
 
 /// Field data of a result file: `TimeValue` \[s\] and the unit of every point/cell array (`PointDataUnits`,

@@ -155,3 +155,70 @@ fn dynamic_series_and_pressure_linearity() {
         }
     }
 }
+
+/// The VTKHDF result series (`msml solve`'s default) holds exactly what the `.pvd` series holds: the same times,
+/// bit-identical displacements, `LeafletId` and `Material Id` once, the material as field data, the sidecar; the
+/// real VTK library (`tests/python/vtk_series_check.py`) reads it as a time series with the same values.
+#[test]
+fn vtkhdf_series_equals_the_pvd_series() {
+    use msml_hiflow3::solve::{solve_scene_file_as, ResultFormat};
+    let dir = tempfile::tempdir().unwrap();
+    let (nodes, _) = write_block(dir.path());
+    let mut bc = BcData::default();
+    for p in &nodes {
+        if p[0] == 0.0 {
+            bc.fixed.push((*p, [0.0; 3]));
+        }
+    }
+    let path = scene(dir.path(), true, 3.0, &bc);
+    let pvd = run(&path);
+    let mut progress = |_: usize, _: usize| {};
+    let mut log = |_: &str| {};
+    let cancelled = || false;
+    let mut hooks = SolveHooks { progress: &mut progress, log: &mut log, cancelled: &cancelled };
+    let hdf = solve_scene_file_as(&path, &mut hooks, ResultFormat::VtkHdf { float32: false }).unwrap();
+    assert_eq!(hdf.index, pvd.index.with_extension("vtkhdf"));
+    assert_eq!(hdf.files, vec![hdf.index.clone()]);
+    let side = msml_geom::series::SeriesIndex::read(&msml_geom::series::SeriesIndex::sidecar_path(&hdf.index)).unwrap();
+    assert!(side.complete);
+    assert!(side.steps.iter().all(|s| s.file == "hf3_elastsim__solution.vtkhdf"));
+    let s = msml_geom::io::vtkhdf::read_vtkhdf_series(&hdf.index).unwrap();
+    let times: Vec<f64> = msml_core::stream::read_pvd(&pvd.index).unwrap().iter().map(|(t, _)| t.unwrap()).collect();
+    assert_eq!(s.times, times);
+    assert_eq!(s.times, side.steps.iter().map(|st| st.time).collect::<Vec<_>>());
+    assert!(s.field_data.iter().any(|(n, v)| n == "MaterialMu" && (v[0] - 1000.0 / 2.6).abs() < 1e-9));
+    for (k, file) in pvd.files.iter().enumerate() {
+        let g = msml_geom::io::read_grid(file).unwrap();
+        let h = s.step(k).unwrap();
+        assert_eq!(h.points, g.points);
+        assert_eq!(h.connectivity, g.connectivity);
+        assert_eq!(h.point_data.get("displacement").unwrap().values, g.point_data.get("displacement").unwrap().values);
+        assert_eq!(h.point_data.get("LeafletId"), g.point_data.get("LeafletId"));
+        assert_eq!(h.cell_data.get("Material Id"), g.cell_data.get("Material Id"));
+        assert!(h.point_data.get("u0").is_none(), "the HiFlow3 names stay in the .pvd format");
+    }
+    // Mesh once; LeafletId stored once for all 7 steps; displacement once per step.
+    let (pvd_bytes, hdf_bytes): (u64, u64) =
+        (pvd.files.iter().map(|f| f.metadata().unwrap().len()).sum(), hdf.index.metadata().unwrap().len());
+    assert!(hdf_bytes * 3 < pvd_bytes, "{hdf_bytes} vs {pvd_bytes}");
+
+    // The real VTK library reads the series with the same times and values.
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/python/vtk_series_check.py");
+    let o = std::process::Command::new("python3").arg(&script).arg("vtkhdf").arg(&hdf.index).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["times"].as_array().unwrap().iter().map(|t| t.as_f64().unwrap()).collect::<Vec<_>>(), times);
+    for (k, file) in pvd.files.iter().enumerate() {
+        let g = msml_geom::io::read_grid(file).unwrap();
+        let d = g.point_data.get("displacement").unwrap().values.to_f64_vec();
+        let st = &v["steps"][k];
+        assert_eq!(st["points"].as_u64().unwrap() as usize, g.points.len());
+        assert_eq!(
+            st["point_data"]["displacement"]["max"].as_f64().unwrap(),
+            d.iter().cloned().fold(f64::MIN, f64::max)
+        );
+        let sum: f64 = st["point_data"]["displacement"]["sum"].as_f64().unwrap();
+        assert!((sum - d.iter().sum::<f64>()).abs() <= 1e-12 * d.iter().map(|x| x.abs()).sum::<f64>().max(1e-300));
+        assert_eq!(st["field_data"]["MaterialMu"][0].as_f64().unwrap(), 1000.0 / 2.6);
+    }
+}

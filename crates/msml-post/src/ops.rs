@@ -10,7 +10,7 @@ use msml_geom::series::{SeriesIndex, SeriesStep};
 use msml_geom::V3;
 
 use crate::picture::{boundary_faces, plot_panels, render_valve, standard_views, Curve, DrawMesh, Panel, ValvePicture};
-use crate::process::{deformed_with_stress, displacement_of, percentile, step_field_data, step_write_options};
+use crate::process::{displacement_of, percentile, step_field_data, step_write_options, MeshPost};
 use crate::stress::Lame;
 
 /// Von Mises post-processing of a simulation's result series, step by step as the files appear.
@@ -86,6 +86,7 @@ impl Operator for VonMisesStressComputation {
             Some(_) => return Err(OperatorError::param("outputPrefix", "expects a plain file-name prefix")),
             None => "step_".to_string(),
         };
+        let mut mesh: Option<MeshPost> = None;
         while let Some(step_file) = watcher.next_step()? {
             ctx.check_cancelled()?;
             let grid = read_grid(&step_file).map_err(|e| OperatorError::file(&step_file, e))?;
@@ -96,8 +97,14 @@ impl Operator for VonMisesStressComputation {
                     format!("{name}: no displacement: expected point arrays u0, u1, u2 or `displacement`"),
                 )
             })?;
-            let (out, stats) = deformed_with_stress(&grid, &u, lame, &name)
-                .map_err(|e| OperatorError::domain(codes::E452, e.to_string()))?;
+            // The stress operator of the mesh is built once and reused while the mesh stays the same.
+            if !mesh.as_ref().is_some_and(|m| m.same_mesh(&grid)) {
+                mesh =
+                    Some(MeshPost::new(&grid, &name).map_err(|e| OperatorError::domain(codes::E452, e.to_string()))?);
+            }
+            let mp = mesh.as_ref().expect("built above");
+            let (out, stats) =
+                mp.deformed(&grid, &u, lame, &name).map_err(|e| OperatorError::domain(codes::E452, e.to_string()))?;
             let ts = step_number(&step_file, position);
             // Contact figures from the producer's sidecar. The producer may list a step in the .pvd a moment
             // before its sidecar, so wait briefly for the sidecar to catch up (never past its `complete`).

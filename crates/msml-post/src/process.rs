@@ -8,7 +8,7 @@ use msml_geom::io::{read_grid, write_vtu_with_field_data, WriteOptions};
 use msml_geom::series::LeafletFigures;
 use msml_geom::{Attributes, DataArray, UnstructuredGrid, P3, V3};
 
-use crate::stress::{compute_stress, Lame, StressError};
+use crate::stress::{Lame, StressError, StressOperator};
 
 /// Errors of post-processing one result file.
 #[derive(Debug, thiserror::Error)]
@@ -72,9 +72,12 @@ pub struct StepStats {
 
 /// The displacement stored in a result grid: `u0,u1,u2` (HiFlow3 names) or a `displacement` vector.
 pub fn displacement_of(grid: &UnstructuredGrid) -> Option<Vec<V3>> {
-    let pd = &grid.point_data;
+    displacement_in(&grid.point_data, grid.points.len())
+}
+
+/// The displacement in the point arrays `pd` of a mesh with `n` points: `u0,u1,u2` or a `displacement` vector.
+pub fn displacement_in(pd: &Attributes, n: usize) -> Option<Vec<V3>> {
     if let (Some(a), Some(b), Some(c)) = (pd.get("u0"), pd.get("u1"), pd.get("u2")) {
-        let n = grid.points.len();
         if a.tuples() == n && b.tuples() == n && c.tuples() == n {
             return Some(
                 (0..n).map(|i| V3::new(a.values.get_f64(i), b.values.get_f64(i), c.values.get_f64(i))).collect(),
@@ -82,11 +85,11 @@ pub fn displacement_of(grid: &UnstructuredGrid) -> Option<Vec<V3>> {
         }
     }
     let d = pd.get("displacement")?;
-    if d.components != 3 || d.tuples() != grid.points.len() {
+    if d.components != 3 || d.tuples() != n {
         return None;
     }
     Some(
-        (0..grid.points.len())
+        (0..n)
             .map(|i| V3::new(d.values.get_f64(3 * i), d.values.get_f64(3 * i + 1), d.values.get_f64(3 * i + 2)))
             .collect(),
     )
@@ -98,76 +101,154 @@ pub fn percentile(v: &[f64], q: f64) -> f64 {
         return 0.0;
     }
     let mut s = v.to_vec();
-    s.sort_by(|a, b| a.total_cmp(b));
     let rank = ((q * s.len() as f64).ceil() as usize).clamp(1, s.len());
-    s[rank - 1]
+    // The rank-th smallest in the total order: the value a full sort would put there, in O(n).
+    *s.select_nth_unstable_by(rank - 1, |a, b| a.total_cmp(b)).1
 }
 
-/// Build the deformed result grid for `grid` with displacement `u` under `lame`; returns it with its figures.
+/// Post-processing of the steps of one mesh: the stress operator ([`StressOperator`]) and the set of points of
+/// volume cells, built once per series and reused for every step (the mesh of a result series is static).
+pub struct MeshPost {
+    /// The reference mesh (its data arrays are not used).
+    geometry: UnstructuredGrid,
+    op: StressOperator,
+    /// Points that belong to a volume cell (the figures are taken over them).
+    in_volume: Vec<bool>,
+}
+
+impl MeshPost {
+    /// Prepare the post-processing of `grid`'s mesh (`file` names it in errors).
+    pub fn new(grid: &UnstructuredGrid, file: &str) -> Result<MeshPost, PostError> {
+        let geometry = UnstructuredGrid {
+            points: grid.points.clone(),
+            kinds: grid.kinds.clone(),
+            offsets: grid.offsets.clone(),
+            connectivity: grid.connectivity.clone(),
+            coord_type: grid.coord_type,
+            ..Default::default()
+        };
+        let op = StressOperator::new(&geometry).map_err(|source| PostError::Stress { file: file.into(), source })?;
+        let mut in_volume = vec![false; grid.points.len()];
+        for c in 0..grid.num_cells() {
+            if matches!(grid.kinds[c], msml_geom::CellKind::Tetra | msml_geom::CellKind::QuadraticTetra) {
+                for &i in grid.cell(c) {
+                    in_volume[i as usize] = true;
+                }
+            }
+        }
+        Ok(MeshPost { geometry, op, in_volume })
+    }
+
+    /// True when `grid` has this mesh (same points, cells and connectivity).
+    pub fn same_mesh(&self, grid: &UnstructuredGrid) -> bool {
+        self.geometry.points == grid.points
+            && self.geometry.kinds == grid.kinds
+            && self.geometry.offsets == grid.offsets
+            && self.geometry.connectivity == grid.connectivity
+    }
+
+    /// The reference mesh.
+    pub fn geometry(&self) -> &UnstructuredGrid {
+        &self.geometry
+    }
+
+    /// The result arrays of one step with displacement `u`: point data (the input's other point arrays from
+    /// `point_in`, then `displacement`, `vonMises`, `maxPrincipal`), cell data (the input's other cell arrays,
+    /// then `vonMises`, `maxPrincipal`) and the step's figures.
+    pub fn fields(
+        &self,
+        point_in: &Attributes,
+        cell_in: &Attributes,
+        u: &[V3],
+        lame: Lame,
+        file: &str,
+    ) -> Result<(Attributes, Attributes, StepStats), PostError> {
+        let field =
+            self.op.apply(&self.geometry, u, lame).map_err(|source| PostError::Stress { file: file.into(), source })?;
+        // `displacement` once: the HiFlow3 names u0,u1,u2 belong to the solver's files, not to ours.
+        let mut pd = Attributes::default();
+        for a in &point_in.arrays {
+            if !matches!(a.name.as_str(), "u0" | "u1" | "u2" | "displacement" | "vonMises" | "maxPrincipal") {
+                pd.arrays.push(a.clone());
+            }
+        }
+        pd.set(DataArray::vectors("displacement", u));
+        // The material is field data (see `step_field_data`), no longer part of an array name.
+        let mut cd = Attributes::default();
+        for a in &cell_in.arrays {
+            if !a.name.starts_with("vonMisesStress_forMV_") {
+                cd.arrays.push(a.clone());
+            }
+        }
+
+        // Figures over points that belong to a volume cell.
+        let n = self.geometry.points.len();
+        let vm: Vec<f64> = (0..n).filter(|&i| self.in_volume[i]).map(|i| field.point_von_mises[i]).collect();
+        let mut leaflets = Vec::new();
+        if let Some(lid) = point_in.get("LeafletId").filter(|a| a.tuples() == n) {
+            for id in [17i64, 18] {
+                let v: Vec<f64> = (0..n)
+                    .filter(|&i| self.in_volume[i] && lid.values.get_i64(i) == id)
+                    .map(|i| field.point_von_mises[i])
+                    .collect();
+                if !v.is_empty() {
+                    leaflets.push(LeafletFigures {
+                        leaflet_id: id,
+                        max_von_mises_kpa: v.iter().cloned().fold(0.0, f64::max),
+                        p95_von_mises_kpa: percentile(&v, 0.95),
+                    });
+                }
+            }
+        }
+        let stats = StepStats {
+            max_von_mises_kpa: vm.iter().cloned().fold(0.0, f64::max),
+            p95_von_mises_kpa: percentile(&vm, 0.95),
+            leaflets,
+            max_displacement_mm: u.iter().map(|d| d.norm()).fold(0.0, f64::max),
+        };
+        pd.set(DataArray::float64("vonMises", field.point_von_mises));
+        pd.set(DataArray::float64("maxPrincipal", field.point_max_principal));
+        cd.set(DataArray::float64("vonMises", field.cell_von_mises));
+        cd.set(DataArray::float64("maxPrincipal", field.cell_max_principal));
+        Ok((pd, cd, stats))
+    }
+
+    /// The deformed result grid (points x + u) of `grid` (this mesh, with the input's arrays) with its figures.
+    pub fn deformed(
+        &self,
+        grid: &UnstructuredGrid,
+        u: &[V3],
+        lame: Lame,
+        file: &str,
+    ) -> Result<(UnstructuredGrid, StepStats), PostError> {
+        let (pd, cd, stats) = self.fields(&grid.point_data, &grid.cell_data, u, lame, file)?;
+        let mut out = UnstructuredGrid {
+            points: grid.points.iter().zip(u).map(|(p, d)| P3::from(p.coords + d)).collect(),
+            kinds: grid.kinds.clone(),
+            offsets: grid.offsets.clone(),
+            connectivity: grid.connectivity.clone(),
+            coord_type: grid.coord_type,
+            ..Default::default()
+        };
+        out.point_data = pd;
+        out.cell_data = cd;
+        Ok((out, stats))
+    }
+}
+
+/// Build the deformed result grid for `grid` with displacement `u` under `lame`; returns it with its figures
+/// (a one-off [`MeshPost`]; keep one per series to reuse it).
 pub fn deformed_with_stress(
     grid: &UnstructuredGrid,
     u: &[V3],
     lame: Lame,
     file: &str,
 ) -> Result<(UnstructuredGrid, StepStats), PostError> {
-    let field = compute_stress(grid, u, lame).map_err(|source| PostError::Stress { file: file.into(), source })?;
-    let mut out = grid.clone();
-    out.points = grid.points.iter().zip(u).map(|(p, d)| P3::from(p.coords + d)).collect();
-    // `displacement` once: the HiFlow3 names u0,u1,u2 belong to the solver's files, not to ours.
-    let mut pd = Attributes::default();
-    for a in &grid.point_data.arrays {
-        if !matches!(a.name.as_str(), "u0" | "u1" | "u2" | "displacement" | "vonMises" | "maxPrincipal") {
-            pd.arrays.push(a.clone());
-        }
+    if u.len() != grid.points.len() {
+        let source = StressError::Count { points: grid.points.len(), displacements: u.len() };
+        return Err(PostError::Stress { file: file.into(), source });
     }
-    pd.set(DataArray::vectors("displacement", u));
-    pd.set(DataArray::float64("vonMises", field.point_von_mises.clone()));
-    pd.set(DataArray::float64("maxPrincipal", field.point_max_principal.clone()));
-    out.point_data = pd;
-    // The material is field data (see `step_field_data`), no longer part of an array name.
-    let mut cd = Attributes::default();
-    for a in &grid.cell_data.arrays {
-        if !a.name.starts_with("vonMisesStress_forMV_") {
-            cd.arrays.push(a.clone());
-        }
-    }
-    cd.set(DataArray::float64("vonMises", field.cell_von_mises.clone()));
-    cd.set(DataArray::float64("maxPrincipal", field.cell_max_principal.clone()));
-    out.cell_data = cd;
-
-    // Figures over points that belong to a volume cell.
-    let mut in_volume = vec![false; grid.points.len()];
-    for c in 0..grid.num_cells() {
-        if matches!(grid.kinds[c], msml_geom::CellKind::Tetra | msml_geom::CellKind::QuadraticTetra) {
-            for &i in grid.cell(c) {
-                in_volume[i as usize] = true;
-            }
-        }
-    }
-    let vm: Vec<f64> = (0..grid.points.len()).filter(|&i| in_volume[i]).map(|i| field.point_von_mises[i]).collect();
-    let mut leaflets = Vec::new();
-    if let Some(lid) = grid.point_data.get("LeafletId") {
-        for id in [17i64, 18] {
-            let v: Vec<f64> = (0..grid.points.len())
-                .filter(|&i| in_volume[i] && lid.values.get_i64(i) == id)
-                .map(|i| field.point_von_mises[i])
-                .collect();
-            if !v.is_empty() {
-                leaflets.push(LeafletFigures {
-                    leaflet_id: id,
-                    max_von_mises_kpa: v.iter().cloned().fold(0.0, f64::max),
-                    p95_von_mises_kpa: percentile(&v, 0.95),
-                });
-            }
-        }
-    }
-    let stats = StepStats {
-        max_von_mises_kpa: vm.iter().cloned().fold(0.0, f64::max),
-        p95_von_mises_kpa: percentile(&vm, 0.95),
-        leaflets,
-        max_displacement_mm: u.iter().map(|d| d.norm()).fold(0.0, f64::max),
-    };
-    Ok((out, stats))
+    MeshPost::new(grid, file)?.deformed(grid, u, lame, file)
 }
 
 /// Unit of a point or cell array written by msml (`"1"` for ids and dimensionless values, `None` when unknown).

@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 use msml_geom::io::vtkhdf::{FieldValue, VtkHdfOptions, VtkHdfSeriesWriter};
 use msml_geom::series::{SeriesIndex, SeriesMaterial, SeriesStep};
 
-use crate::process::{process_grid, step_field_data, step_write_options, unit_of, PostError, StepStats};
+use crate::process::{displacement_in, step_field_data, step_write_options, unit_of, MeshPost, PostError, StepStats};
 use crate::stress::Lame;
 
 /// One processed step.
@@ -47,6 +47,10 @@ pub enum SeriesFormat {
     VtkHdf {
         /// Store the `Float64` fields as `Float32`.
         float32: bool,
+        /// Compress the per-step fields (HDF5 shuffle + deflate level 1).
+        compress: bool,
+        /// Write point arrays only (no cell arrays: the element stresses, the input's cell arrays).
+        point_only: bool,
     },
     /// One `.vtu` per step (deformed mesh) and a `.pvd` index, for tools that need them.
     Pvd,
@@ -126,77 +130,197 @@ fn sidecar_in(dir: &Path) -> Option<(PathBuf, SeriesIndex)> {
     names.into_iter().find_map(|p| SeriesIndex::read(&p).ok().filter(|s| s.material.is_some()).map(|s| (p, s)))
 }
 
-/// Post-process every result file of `dir` into `out` with material `lame` (or the sidecar's).
-pub fn post_folder(dir: &Path, out: &Path, lame: Option<Lame>, format: SeriesFormat) -> Result<Report, PostError> {
-    let files = result_files(dir)?;
-    if files.is_empty() {
-        return Err(PostError::NoResults { dir: dir.display().to_string() });
+/// Where [`post_folder`] reads the steps from.
+enum Source {
+    /// One result file per step (`.vtu`/`.pvtu`), each with its mesh.
+    Files(Vec<PathBuf>),
+    /// One VTKHDF series (the solver's compact output): the mesh once, the displacement per step.
+    VtkHdf(PathBuf),
+}
+
+/// The input of `msml post`: `path` itself when it is a `.vtkhdf` file; else the `.pvtu`/`.vtu` files of the folder
+/// ([`result_files`]); else the folder's first `.vtkhdf` series by name (temporaries starting with `.` skipped).
+fn source_of(path: &Path) -> Result<Source, PostError> {
+    let is_hdf = |p: &Path| p.extension().is_some_and(|e| e == "vtkhdf");
+    if path.is_file() && is_hdf(path) {
+        return Ok(Source::VtkHdf(path.to_path_buf()));
     }
-    let sidecar = sidecar_in(dir);
-    let (lame, material_source) = match (lame, &sidecar) {
-        (Some(l), _) => (l, "arguments".to_string()),
-        (None, Some((p, s))) => {
-            let m = s.material.expect("filtered on material");
+    let files = result_files(path)?;
+    if !files.is_empty() {
+        return Ok(Source::Files(files));
+    }
+    let io = |e: std::io::Error| PostError::Io { path: path.display().to_string(), message: e.to_string() };
+    let mut hdf: Vec<PathBuf> = Vec::new();
+    for entry in std::fs::read_dir(path).map_err(io)? {
+        let p = entry.map_err(io)?.path();
+        if is_hdf(&p) && p.is_file() && !p.file_name().is_some_and(|n| n.to_string_lossy().starts_with('.')) {
+            hdf.push(p);
+        }
+    }
+    hdf.sort();
+    hdf.into_iter().next().map(Source::VtkHdf).ok_or_else(|| PostError::NoResults { dir: path.display().to_string() })
+}
+
+/// The material stored in a VTKHDF series' field data (`MaterialLambda`, `MaterialMu` \[kPa\]), when present.
+fn series_material(s: &msml_geom::io::vtkhdf::VtkHdfSeries) -> Option<Lame> {
+    let get = |n: &str| s.field_data.iter().find(|(k, v)| k == n && v.len() == 1).map(|(_, v)| v[0]);
+    Some(Lame { lambda: get("MaterialLambda")?, mu: get("MaterialMu")? })
+}
+
+/// One step read from the source: its reference mesh's arrays and the figures of the producer.
+struct InputStep {
+    step: u32,
+    time: f64,
+    input: PathBuf,
+    /// The step's grid (files) or only its arrays (VTKHDF, the mesh being the series').
+    grid: Option<msml_geom::UnstructuredGrid>,
+    point_data: msml_geom::Attributes,
+    cell_data: msml_geom::Attributes,
+    src: Option<SeriesStep>,
+}
+
+/// Post-process every result step of `dir` (a folder of `.vtu`/`.pvtu` results or of a solver VTKHDF series, or a
+/// `.vtkhdf` file) into `out` with material `lame` (else the series' or the sidecar's).
+pub fn post_folder(dir: &Path, out: &Path, lame: Option<Lame>, format: SeriesFormat) -> Result<Report, PostError> {
+    let source = source_of(dir)?;
+    let geom = |e: msml_geom::io::GeomError| PostError::Geom(e);
+    let series = match &source {
+        Source::VtkHdf(p) => Some(msml_geom::io::vtkhdf::read_vtkhdf_series(p).map_err(geom)?),
+        Source::Files(_) => None,
+    };
+    // The producer's sidecar: the series' own (`<stem>.series.json`), else the first of the folder.
+    let folder = if dir.is_file() { dir.parent().unwrap_or(Path::new(".")) } else { dir };
+    let sidecar = match &source {
+        Source::VtkHdf(p) => {
+            let side = SeriesIndex::sidecar_path(p);
+            SeriesIndex::read(&side).ok().map(|s| (side, s)).or_else(|| sidecar_in(folder))
+        }
+        Source::Files(_) => sidecar_in(folder),
+    };
+    let from_series = series.as_ref().and_then(series_material);
+    let (lame, material_source) = match (lame, from_series, &sidecar) {
+        (Some(l), _, _) => (l, "arguments".to_string()),
+        (None, Some(l), _) => (l, format!("{} (field data)", dir.display())),
+        (None, None, Some((p, s))) if s.material.is_some() => {
+            let m = s.material.expect("checked");
             (Lame { lambda: m.lambda_kpa, mu: m.mu_kpa }, p.display().to_string())
         }
-        (None, None) => return Err(PostError::NoMaterial { dir: dir.display().to_string() }),
+        _ => return Err(PostError::NoMaterial { dir: folder.display().to_string() }),
     };
     std::fs::create_dir_all(out)
         .map_err(|e| PostError::Io { path: out.display().to_string(), message: e.to_string() })?;
+    let count = match (&source, &series) {
+        (Source::Files(f), _) => f.len(),
+        (_, Some(s)) => s.times.len(),
+        _ => 0,
+    };
+    if count == 0 {
+        return Err(PostError::NoResults { dir: dir.display().to_string() });
+    }
+    let load = |pos: usize| -> Result<InputStep, PostError> {
+        match (&source, &series) {
+            (Source::Files(files), _) => {
+                let input = files[pos].clone();
+                let name = input.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+                let step = trailing_number(&name).unwrap_or(pos as u32);
+                let src =
+                    sidecar.as_ref().and_then(|(_, s)| s.steps.iter().find(|st| st.file.ends_with(&name)).cloned());
+                let time = src.as_ref().map(|s| s.time).unwrap_or(step as f64);
+                let mut grid = msml_geom::io::read_grid(&input)?;
+                let point_data = std::mem::take(&mut grid.point_data);
+                let cell_data = std::mem::take(&mut grid.cell_data);
+                Ok(InputStep { step, time, input, grid: Some(grid), point_data, cell_data, src })
+            }
+            (Source::VtkHdf(p), Some(s)) => {
+                let (point_data, cell_data) = s.step_data(pos).map_err(geom)?;
+                let time = s.times[pos];
+                // The sidecar lists the same steps in the same order; take its entry when its time agrees.
+                let src =
+                    sidecar.as_ref().and_then(|(_, side)| side.steps.get(pos).filter(|st| st.time == time).cloned());
+                let step = src.as_ref().map(|st| st.step).unwrap_or(pos as u32);
+                Ok(InputStep { step, time, input: p.clone(), grid: None, point_data, cell_data, src })
+            }
+            _ => unreachable!("a VTKHDF source has its series"),
+        }
+    };
     let mut steps = Vec::new();
     let mut meta = SeriesIndex {
         material: Some(SeriesMaterial { lambda_kpa: lame.lambda, mu_kpa: lame.mu }),
         ..Default::default()
     };
     let hdf_path = out.join("vonMises.vtkhdf");
-    let mut hdf: Option<(VtkHdfSeriesWriter, msml_geom::UnstructuredGrid)> = None;
-    for (pos, input) in files.iter().enumerate() {
-        let name = input.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        let stem = name.trim_end_matches(".pvtu").trim_end_matches(".vtu");
-        let step = trailing_number(&name).unwrap_or(pos as u32);
-        let src = sidecar.as_ref().and_then(|(_, s)| s.steps.iter().find(|st| st.file.ends_with(&name)).cloned());
-        let time = src.as_ref().map(|s| s.time).unwrap_or(step as f64);
-        let (reference, result, stats) = process_grid(input, lame)?;
-        let geom = |e: msml_geom::io::GeomError| PostError::Geom(e);
-        let (output, file) = match format {
+    let mut hdf: Option<VtkHdfSeriesWriter> = None;
+    let mut mesh: Option<MeshPost> = match &series {
+        Some(s) => Some(MeshPost::new(&s.geometry, &dir.display().to_string())?),
+        None => None,
+    };
+    for pos in 0..count {
+        let st = load(pos)?;
+        let name = st.input.display().to_string();
+        if let Some(g) = &st.grid {
+            if !mesh.as_ref().is_some_and(|m| m.same_mesh(g)) {
+                if mesh.is_some() && matches!(format, SeriesFormat::VtkHdf { .. }) {
+                    return Err(PostError::MeshChanged { file: name });
+                }
+                mesh = Some(MeshPost::new(g, &name)?);
+            }
+        }
+        let mp = mesh.as_ref().expect("built above");
+        let n = mp.geometry().points.len();
+        let u = displacement_in(&st.point_data, n).ok_or_else(|| PostError::NoDisplacement { file: name.clone() })?;
+        let (output, file, stats) = match format {
             SeriesFormat::Pvd => {
+                let stem = Path::new(&name)
+                    .file_name()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+                    .trim_end_matches(".pvtu")
+                    .trim_end_matches(".vtu")
+                    .trim_end_matches(".vtkhdf")
+                    .to_string();
+                // A VTKHDF input has one name for all steps: number the outputs by step.
+                let stem = if st.grid.is_some() { stem } else { format!("{stem}_{:04}", st.step) };
+                let mut input_grid = mp.geometry().clone();
+                input_grid.point_data = st.point_data;
+                input_grid.cell_data = st.cell_data;
+                let (result, stats) = mp.deformed(&input_grid, &u, lame, &name)?;
                 let output = out.join(format!("{stem}_vonMises.vtu"));
                 msml_geom::io::write_vtu_with_field_data(
                     &output,
                     &result,
-                    &step_field_data(&result, time, lame),
+                    &step_field_data(&result, st.time, lame),
                     &step_write_options(),
                 )?;
-                let file = format!("{stem}_vonMises.vtu");
-                (output, file)
+                (output, format!("{stem}_vonMises.vtu"), stats)
             }
-            SeriesFormat::VtkHdf { float32 } => {
+            SeriesFormat::VtkHdf { float32, compress, point_only } => {
+                let (pd, mut cd, stats) = mp.fields(&st.point_data, &st.cell_data, &u, lame, &name)?;
+                if point_only {
+                    cd = msml_geom::Attributes::default();
+                }
                 if hdf.is_none() {
-                    let opts = VtkHdfOptions { float32, deflate: None };
+                    let opts = VtkHdfOptions { float32, deflate: compress.then_some(1) };
+                    let mut names = msml_geom::UnstructuredGrid::default();
+                    names.point_data = pd.clone();
+                    names.cell_data = cd.clone();
                     let w = VtkHdfSeriesWriter::create(
                         &hdf_path,
-                        &reference,
+                        mp.geometry(),
                         &material_field(lame),
-                        &known_units(&result),
+                        &known_units(&names),
                         opts,
                     )
                     .map_err(geom)?;
-                    hdf = Some((w, reference.clone()));
+                    hdf = Some(w);
                 }
-                let (w, first) = hdf.as_mut().expect("created above");
-                if first.points != reference.points
-                    || first.connectivity != reference.connectivity
-                    || first.kinds != reference.kinds
-                {
-                    return Err(PostError::MeshChanged { file: input.display().to_string() });
-                }
-                w.add_step(time, &result.point_data, &result.cell_data).map_err(geom)?;
-                (hdf_path.clone(), "vonMises.vtkhdf".to_string())
+                hdf.as_mut().expect("created above").add_step(st.time, &pd, &cd).map_err(geom)?;
+                (hdf_path.clone(), "vonMises.vtkhdf".to_string(), stats)
             }
         };
+        let src = st.src;
         meta.steps.push(SeriesStep {
-            step,
-            time,
+            step: st.step,
+            time: st.time,
             file,
             contact_area_mm2: src.as_ref().and_then(|s| s.contact_area_mm2),
             max_displacement_mm: Some(stats.max_displacement_mm),
@@ -205,11 +329,11 @@ pub fn post_folder(dir: &Path, out: &Path, lame: Option<Lame>, format: SeriesFor
             p95_von_mises_kpa: Some(stats.p95_von_mises_kpa),
             leaflets: stats.leaflets.clone(),
         });
-        steps.push(ProcessedStep { step, time, input: input.clone(), output, stats });
+        steps.push(ProcessedStep { step: st.step, time: st.time, input: st.input, output, stats });
     }
     meta.complete = true;
     let index = match hdf {
-        Some((w, _)) => w.finish().map_err(PostError::Geom)?,
+        Some(w) => w.finish().map_err(PostError::Geom)?,
         None => {
             let index = out.join("vonMises.pvd");
             let entries: Vec<(f64, String)> = meta.steps.iter().map(|s| (s.time, s.file.clone())).collect();

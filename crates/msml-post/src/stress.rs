@@ -242,30 +242,263 @@ fn cell_result(grid: &UnstructuredGrid, u: &[V3], lame: Lame, c: usize) -> Resul
     Ok(Some(CellResult { vm, mp, node_s: NodeTensors::PerNode(node_s), weight: vol }))
 }
 
-/// Compute cell and point stresses for `u` (one vector per grid point) on the reference grid.
+/// The reference-configuration part of the stress computation of a mesh, built once and reused for every step
+/// of a series (the mesh of a result series does not change).
 ///
-/// Cells are evaluated in parallel, their nodal contributions summed in cell order and the nodal tensors
-/// evaluated in parallel again, so the result is bit-identical for any thread count.
+/// For P1 tets it stores the Cartesian shape-function gradients J⁻ᵀ ∇ξN_k and the volume; a step then costs one
+/// outer-product sum per cell instead of a Jacobian, its determinant and inverse. The gradients are the same
+/// floating-point values [`gradient_at`] computes, summed in the same order, so the result is bit-identical to
+/// evaluating each step from scratch (asserted in the tests). P2 cells are evaluated per step as before.
+pub struct StressOperator {
+    /// Per cell: what to do.
+    cells: Vec<CellOp>,
+    /// At least one volume cell.
+    any_volume: bool,
+    /// When every volume cell is P1: per point the P1 cells that contain it, in increasing cell order (CSR:
+    /// `node_cells[node_start[i]..node_start[i + 1]]`), so the nodal sums run in parallel over the points and add
+    /// the cells in the same order as a sequential scatter over the cells would.
+    node_start: Vec<usize>,
+    node_cells: Vec<u32>,
+    all_p1: bool,
+}
+
+/// A symmetric tensor as its 6 independent entries (xx, yy, zz, xy, yz, xz).
+type Sym6 = [f64; 6];
+
+fn sym6(m: &Matrix3<f64>) -> Sym6 {
+    [m[(0, 0)], m[(1, 1)], m[(2, 2)], m[(0, 1)], m[(1, 2)], m[(0, 2)]]
+}
+
+fn from_sym6(v: &Sym6) -> Matrix3<f64> {
+    Matrix3::new(v[0], v[3], v[5], v[3], v[1], v[4], v[5], v[4], v[2])
+}
+
+#[derive(Clone, Copy)]
+enum CellOp {
+    /// Not a volume cell: contributes nothing.
+    Skip,
+    /// P1 tet: gradients of the 4 shape functions and the weight (volume).
+    P1 { grads: [Vector3<f64>; 4], weight: f64 },
+    /// P2 tet: evaluated per step by [`cell_result`].
+    P2,
+}
+
+impl StressOperator {
+    /// Precompute the gradients of `grid`'s P1 tets; fails on a degenerate or inverted tet.
+    pub fn new(grid: &UnstructuredGrid) -> Result<StressOperator, StressError> {
+        use rayon::prelude::*;
+        let nc = grid.num_cells();
+        let cells: Vec<CellOp> = (0..nc)
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|c| match grid.kinds[c] {
+                CellKind::Tetra if grid.cell(c).len() >= 4 => {
+                    let ids = grid.cell(c);
+                    let xs: [V3; 4] = std::array::from_fn(|k| grid.points[ids[k] as usize].coords);
+                    let local = [Vector3::new(-1.0, -1.0, -1.0), Vector3::x(), Vector3::y(), Vector3::z()];
+                    let mut j = Matrix3::zeros();
+                    for (x, g) in xs.iter().zip(&local) {
+                        j += x * g.transpose();
+                    }
+                    let det = j.determinant();
+                    // The same rule and reported value as the per-step evaluation (`gradient_at`).
+                    let inv = match j.try_inverse() {
+                        Some(inv) if det > 0.0 => inv,
+                        Some(_) => return Err(StressError::Degenerate { cell: c, det }),
+                        None => return Err(StressError::Degenerate { cell: c, det: 0.0 }),
+                    };
+                    let jinv_t = inv.transpose();
+                    Ok(CellOp::P1 { grads: local.map(|g| jinv_t * g), weight: det / 6.0 })
+                }
+                CellKind::Tetra | CellKind::QuadraticTetra => Ok(CellOp::P2),
+                _ => Ok(CellOp::Skip),
+            })
+            .collect::<Result<_, _>>()?;
+        let any_volume = cells.iter().any(|c| !matches!(c, CellOp::Skip));
+        let all_p1 = !cells.iter().any(|c| matches!(c, CellOp::P2));
+        let (mut node_start, mut node_cells) = (Vec::new(), Vec::new());
+        if all_p1 {
+            // Counting sort of the (node, cell) incidences by node, cells visited in increasing order.
+            let np = grid.points.len();
+            node_start = vec![0usize; np + 1];
+            for (c, op) in cells.iter().enumerate() {
+                if matches!(op, CellOp::P1 { .. }) {
+                    for &i in &grid.cell(c)[..4] {
+                        node_start[i as usize + 1] += 1;
+                    }
+                }
+            }
+            for i in 0..np {
+                node_start[i + 1] += node_start[i];
+            }
+            let mut fill = node_start.clone();
+            node_cells = vec![0u32; node_start[np]];
+            for (c, op) in cells.iter().enumerate() {
+                if matches!(op, CellOp::P1 { .. }) {
+                    for &i in &grid.cell(c)[..4] {
+                        node_cells[fill[i as usize]] = c as u32;
+                        fill[i as usize] += 1;
+                    }
+                }
+            }
+        }
+        Ok(StressOperator { cells, any_volume, node_start, node_cells, all_p1 })
+    }
+
+    /// [`StressOperator::apply`] for meshes whose volume cells are all P1 tets: the cell pass and the nodal pass
+    /// both in parallel, no per-cell result objects. Same operations in the same order as the general path,
+    /// hence bit-identical to it (tested): the symmetric tensors are stored as their 6 entries, which is exact
+    /// because σ = λ tr(ε) I + 2μ ε with ε = ½(H + Hᵀ) is exactly symmetric in floating point.
+    fn apply_p1(&self, grid: &UnstructuredGrid, u: &[V3], lame: Lame) -> StressField {
+        use rayon::prelude::*;
+        let (np, nc) = (grid.points.len(), grid.num_cells());
+        let mut cell_vm = vec![0.0; nc];
+        let mut cell_mp = vec![0.0; nc];
+        let mut weighted = vec![[0.0f64; 6]; nc];
+        cell_vm
+            .par_iter_mut()
+            .zip(cell_mp.par_iter_mut())
+            .zip(weighted.par_iter_mut())
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(c, ((vm, mp), ws))| {
+                if let CellOp::P1 { grads, weight } = &self.cells[c] {
+                    let ids = grid.cell(c);
+                    let mut h = Matrix3::zeros();
+                    for (k, gx) in grads.iter().enumerate() {
+                        h += u[ids[k] as usize] * gx.transpose();
+                    }
+                    let s = lame.stress(&strain(&h));
+                    *vm = von_mises(&s);
+                    *mp = max_principal(&s);
+                    *ws = sym6(&(s * *weight));
+                }
+            });
+        let (point_vm, point_mp): (Vec<f64>, Vec<f64>) = (0..np)
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|i| {
+                let (mut sum, mut w) = (Matrix3::<f64>::zeros(), 0.0f64);
+                for &c in &self.node_cells[self.node_start[i]..self.node_start[i + 1]] {
+                    sum += from_sym6(&weighted[c as usize]);
+                    if let CellOp::P1 { weight, .. } = &self.cells[c as usize] {
+                        w += *weight;
+                    }
+                }
+                if w > 0.0 {
+                    let s = sum / w;
+                    (von_mises(&s), max_principal(&s))
+                } else {
+                    (0.0, 0.0)
+                }
+            })
+            .unzip();
+        StressField {
+            cell_von_mises: cell_vm,
+            cell_max_principal: cell_mp,
+            point_von_mises: point_vm,
+            point_max_principal: point_mp,
+        }
+    }
+
+    /// Cell and point stresses for `u` (one vector per point of the grid this operator was built for).
+    ///
+    /// Cells are evaluated in parallel, their nodal contributions summed in cell order and the nodal tensors
+    /// evaluated in parallel again, so the result is bit-identical for any thread count.
+    pub fn apply(&self, grid: &UnstructuredGrid, u: &[V3], lame: Lame) -> Result<StressField, StressError> {
+        use rayon::prelude::*;
+        let np = grid.points.len();
+        let nc = grid.num_cells();
+        if u.len() != np {
+            return Err(StressError::Count { points: np, displacements: u.len() });
+        }
+        assert_eq!(nc, self.cells.len(), "StressOperator used with another grid");
+        if let Some(p) = u.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
+            return Err(StressError::NonFinite { point: p });
+        }
+        if !self.any_volume {
+            return Err(StressError::NoVolumeCells);
+        }
+        if self.all_p1 {
+            return Ok(self.apply_p1(grid, u, lame));
+        }
+        let results: Vec<Option<CellResult>> = (0..nc)
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|c| match &self.cells[c] {
+                CellOp::Skip => Ok(None),
+                CellOp::P1 { grads, weight } => {
+                    let ids = grid.cell(c);
+                    let mut h = Matrix3::zeros();
+                    for (k, gx) in grads.iter().enumerate() {
+                        h += u[ids[k] as usize] * gx.transpose();
+                    }
+                    let s = lame.stress(&strain(&h));
+                    Ok(Some(CellResult {
+                        vm: von_mises(&s),
+                        mp: max_principal(&s),
+                        node_s: NodeTensors::Same(s * *weight),
+                        weight: *weight,
+                    }))
+                }
+                CellOp::P2 => cell_result(grid, u, lame, c),
+            })
+            .collect::<Result<_, _>>()?;
+        let mut cell_vm = vec![0.0; nc];
+        let mut cell_mp = vec![0.0; nc];
+        let mut node_sum = vec![Matrix3::<f64>::zeros(); np];
+        let mut node_w = vec![0.0f64; np];
+        for (c, r) in results.iter().enumerate() {
+            let Some(r) = r else { continue };
+            cell_vm[c] = r.vm;
+            cell_mp[c] = r.mp;
+            for (k, &i) in grid.cell(c).iter().enumerate().take(10) {
+                node_sum[i as usize] += r.node_s.get(k);
+                node_w[i as usize] += r.weight;
+            }
+        }
+        let (point_vm, point_mp): (Vec<f64>, Vec<f64>) = (0..np)
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|i| {
+                if node_w[i] > 0.0 {
+                    let s = node_sum[i] / node_w[i];
+                    (von_mises(&s), max_principal(&s))
+                } else {
+                    (0.0, 0.0)
+                }
+            })
+            .unzip();
+        Ok(StressField {
+            cell_von_mises: cell_vm,
+            cell_max_principal: cell_mp,
+            point_von_mises: point_vm,
+            point_max_principal: point_mp,
+        })
+    }
+}
+
+/// Compute cell and point stresses for `u` (one vector per grid point) on the reference grid (a one-off
+/// [`StressOperator`]; build one per series to reuse it).
 pub fn compute_stress(grid: &UnstructuredGrid, u: &[V3], lame: Lame) -> Result<StressField, StressError> {
-    use rayon::prelude::*;
+    if u.len() != grid.points.len() {
+        return Err(StressError::Count { points: grid.points.len(), displacements: u.len() });
+    }
+    StressOperator::new(grid)?.apply(grid, u, lame)
+}
+
+/// The pre-operator evaluation (each cell from scratch), kept for the bit-identity test.
+#[cfg(test)]
+fn compute_stress_direct(grid: &UnstructuredGrid, u: &[V3], lame: Lame) -> Result<StressField, StressError> {
     let np = grid.points.len();
-    if u.len() != np {
-        return Err(StressError::Count { points: np, displacements: u.len() });
-    }
-    if let Some(p) = u.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
-        return Err(StressError::NonFinite { point: p });
-    }
     let nc = grid.num_cells();
-    let results: Vec<Option<CellResult>> =
-        (0..nc).into_par_iter().with_min_len(1024).map(|c| cell_result(grid, u, lame, c)).collect::<Result<_, _>>()?;
+    let results: Vec<Option<CellResult>> = (0..nc).map(|c| cell_result(grid, u, lame, c)).collect::<Result<_, _>>()?;
     let mut cell_vm = vec![0.0; nc];
     let mut cell_mp = vec![0.0; nc];
     let mut node_sum = vec![Matrix3::<f64>::zeros(); np];
     let mut node_w = vec![0.0f64; np];
-    let mut any = false;
     for (c, r) in results.iter().enumerate() {
         let Some(r) = r else { continue };
-        any = true;
         cell_vm[c] = r.vm;
         cell_mp[c] = r.mp;
         for (k, &i) in grid.cell(c).iter().enumerate().take(10) {
@@ -273,12 +506,7 @@ pub fn compute_stress(grid: &UnstructuredGrid, u: &[V3], lame: Lame) -> Result<S
             node_w[i as usize] += r.weight;
         }
     }
-    if !any {
-        return Err(StressError::NoVolumeCells);
-    }
-    let (point_vm, point_mp): (Vec<f64>, Vec<f64>) = (0..np)
-        .into_par_iter()
-        .with_min_len(1024)
+    let (point_vm, point_mp) = (0..np)
         .map(|i| {
             if node_w[i] > 0.0 {
                 let s = node_sum[i] / node_w[i];
@@ -435,5 +663,26 @@ mod tests {
         g.connectivity.swap(c + 2, c + 3);
         let e = compute_stress(&g, &u, Lame { lambda: 1.0, mu: 1.0 }).unwrap_err();
         assert!(matches!(e, StressError::Degenerate { cell: 0, .. }), "{e}");
+    }
+
+    #[test]
+    fn operator_is_bit_identical_to_direct_evaluation() {
+        for p2 in [false, true] {
+            let g = cube_grid(p2);
+            let u: Vec<V3> = g
+                .points
+                .iter()
+                .enumerate()
+                .map(|(i, p)| V3::new((p.x * 1.7 + i as f64).sin(), (p.y * 0.3).cos() * 1e-2, p.z * p.x * 3e-3))
+                .collect();
+            let lame = Lame { lambda: 32112.4551971, mu: 789.650537634 };
+            let op = StressOperator::new(&g).unwrap();
+            let a = op.apply(&g, &u, lame).unwrap();
+            let b = compute_stress_direct(&g, &u, lame).unwrap();
+            assert_eq!(a, b, "p2 = {p2}");
+            // The operator is reusable: a second step with another field.
+            let u2: Vec<V3> = u.iter().map(|v| v * -2.5).collect();
+            assert_eq!(op.apply(&g, &u2, lame).unwrap(), compute_stress_direct(&g, &u2, lame).unwrap());
+        }
     }
 }

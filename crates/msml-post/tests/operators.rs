@@ -222,7 +222,13 @@ fn post_folder_processes_existing_results() {
 
     // The same steps as one VTKHDF series: mesh once, fields per step; read back by our reader and by VTK.
     let hdf_out = dir.path().join("post_hdf");
-    let h = msml_post::standalone::post_folder(sim, &hdf_out, None, SeriesFormat::VtkHdf { float32: false }).unwrap();
+    let h = msml_post::standalone::post_folder(
+        sim,
+        &hdf_out,
+        None,
+        SeriesFormat::VtkHdf { float32: false, compress: false, point_only: false },
+    )
+    .unwrap();
     assert_eq!(h.index, hdf_out.join("vonMises.vtkhdf"));
     let figures = |r: &msml_post::standalone::Report| {
         r.steps.iter().map(|s| (s.step, s.time, s.stats.clone())).collect::<Vec<_>>()
@@ -265,6 +271,66 @@ fn post_folder_processes_existing_results() {
         );
         assert!(f["point_data"].get("u0").is_none());
     }
+    // A solver VTKHDF series (the mesh once, `displacement` and `LeafletId` per step, the material as field data)
+    // as input: the same figures as from the `.vtu` files, and the same arrays in the output.
+    let solver_hdf = dir.path().join("hdf_in/run_solution.vtkhdf");
+    std::fs::create_dir_all(solver_hdf.parent().unwrap()).unwrap();
+    let field = msml_post::standalone::material_field(lame);
+    let mut w = msml_geom::io::vtkhdf::VtkHdfSeriesWriter::create(
+        &solver_hdf,
+        &common::block(),
+        &field,
+        &[("displacement", "mm")],
+        Default::default(),
+    )
+    .unwrap();
+    for (k, s) in r.steps.iter().enumerate() {
+        let g = msml_geom::io::read_grid(&s.input).unwrap();
+        let mut pd = msml_geom::Attributes::default();
+        pd.set(g.point_data.get("displacement").unwrap().clone());
+        pd.set(g.point_data.get("LeafletId").unwrap().clone());
+        w.add_step(k as f64 * 0.5, &pd, &Default::default()).unwrap();
+    }
+    w.finish().unwrap();
+    let from_hdf = dir.path().join("post_from_hdf");
+    let full = SeriesFormat::VtkHdf { float32: false, compress: false, point_only: false };
+    // The folder (no .vtu in it) and the file itself are both accepted; the material comes from the field data.
+    let h2 = msml_post::standalone::post_folder(solver_hdf.parent().unwrap(), &from_hdf, None, full).unwrap();
+    assert_eq!(msml_post::standalone::post_folder(&solver_hdf, &from_hdf, None, full).unwrap().steps, h2.steps);
+    assert_eq!(h2.lame, lame);
+    let figures_no_step =
+        |r: &msml_post::standalone::Report| r.steps.iter().map(|s| (s.time, s.stats.clone())).collect::<Vec<_>>();
+    assert_eq!(figures_no_step(&h2), figures_no_step(&r));
+    let s2 = msml_geom::io::vtkhdf::read_vtkhdf_series(&h2.index).unwrap();
+    for k in 0..3 {
+        let (a, b) = (s2.step(k).unwrap(), series.step(k).unwrap());
+        assert_eq!(a.point_data, b.point_data, "step {k}");
+        assert_eq!(a.cell_data, b.cell_data, "step {k}");
+    }
+    // The compact options: Float32, shuffle + deflate, point arrays only; VTK reads the same values.
+    let compact = dir.path().join("post_compact");
+    let small = SeriesFormat::VtkHdf { float32: true, compress: true, point_only: true };
+    let h3 = msml_post::standalone::post_folder(&solver_hdf, &compact, None, small).unwrap();
+    assert_eq!(figures_no_step(&h3), figures_no_step(&r), "the figures are taken before the Float32 rounding");
+    let s3 = msml_geom::io::vtkhdf::read_vtkhdf_series(&h3.index).unwrap();
+    let vk3 = vtk_check("vtkhdf", &h3.index);
+    assert_eq!(vk3["times"], serde_json::json!([0.0, 0.5, 1.0]));
+    for k in 0..3 {
+        let (a, b) = (s3.step(k).unwrap(), series.step(k).unwrap());
+        assert!(a.cell_data.arrays.is_empty());
+        for name in ["displacement", "vonMises", "maxPrincipal"] {
+            let (x, y) = (a.point_data.get(name).unwrap(), b.point_data.get(name).unwrap());
+            assert!(matches!(x.values, msml_geom::ArrayValues::Float32(_)), "{name}");
+            let y32: Vec<f64> = y.values.to_f64_vec().iter().map(|&v| v as f32 as f64).collect();
+            assert_eq!(x.values.to_f64_vec(), y32, "{name}: Float32 rounding only");
+            let vmax = y32.iter().cloned().fold(f64::MIN, f64::max);
+            assert_eq!(vk3["steps"][k]["point_data"][name]["max"].as_f64().unwrap(), vmax, "{name}: VTK");
+            assert_eq!(vk3["steps"][k]["point_data"][name]["type"], "float", "{name}");
+        }
+        assert_eq!(vk3["steps"][k]["cell_data"], serde_json::json!({}));
+    }
+    assert!(h3.index.metadata().unwrap().len() < h2.index.metadata().unwrap().len());
+
     // Explicit material wins; no material at all is E456; an empty folder is E457.
     let l2 = Lame { lambda: 1000.0, mu: 100.0 };
     let r2 = msml_post::standalone::post_folder(sim, &out, Some(l2), SeriesFormat::Pvd).unwrap();

@@ -36,7 +36,9 @@ use crate::model::{ArrayValues, Attributes, CellKind, CoordType, DataArray, Unst
 pub struct VtkHdfOptions {
     /// Store `Float64` point/cell data as `Float32` (halves the per-step size; ~7 significant digits).
     pub float32: bool,
-    /// Deflate level 1–9 for the per-step data (`None`: uncompressed, the fastest to write and read).
+    /// Deflate level 1–9 for the per-step data, behind HDF5's byte-shuffle filter (`None`: uncompressed, the
+    /// fastest to write and read). Measured on P0067 stress fields: shuffle + deflate saves 10–20 % (Float32),
+    /// deflate alone 5–10 %; level 1 compresses within 2 % of level 6.
     pub deflate: Option<u32>,
 }
 
@@ -191,7 +193,7 @@ impl VtkHdfSeriesWriter {
                             .max_shape(&[None, Some(comps)])
                     };
                     if let Some(level) = self.opts.deflate {
-                        b = b.deflate(level);
+                        b = b.shuffle_deflate(level);
                     }
                     b.create(&a.name).map_err(e)?
                 }};
@@ -522,9 +524,19 @@ impl VtkHdfSeries {
             return Err(rd_err(&self.path, format!("no step {step} (the series has {})", self.times.len())));
         }
         let mut g = self.geometry.clone();
-        g.point_data = self.read_group("PointData", "PointDataOffsets", step, g.points.len())?;
-        g.cell_data = self.read_group("CellData", "CellDataOffsets", step, g.num_cells())?;
+        (g.point_data, g.cell_data) = self.step_data(step)?;
         Ok(g)
+    }
+
+    /// The point and cell data of step `step` (0-based) without a copy of the mesh: what a reader of a long series
+    /// needs per step, the mesh being [`VtkHdfSeries::geometry`].
+    pub fn step_data(&self, step: usize) -> Result<(Attributes, Attributes), GeomError> {
+        if step >= self.times.len() {
+            return Err(rd_err(&self.path, format!("no step {step} (the series has {})", self.times.len())));
+        }
+        let pd = self.read_group("PointData", "PointDataOffsets", step, self.geometry.points.len())?;
+        let cd = self.read_group("CellData", "CellDataOffsets", step, self.geometry.num_cells())?;
+        Ok((pd, cd))
     }
 }
 
