@@ -334,13 +334,23 @@ fn bad_input_gives_located_errors() {
     p.contact = Some(NlContact {
         facets_a: vec![0],
         facets_b: vec![1],
-        penalty: 1.0,
+        penalty: -1.0,
         search_radius: 0.1,
         penetration_tolerance: 0.01,
         max_augmentations: 5,
     });
     let e = solve(&p, &NlStep::static_step(&p, 1.0));
-    assert!(e.code() == "FEM005" && e.to_string().contains("contact"), "{e}");
+    assert!(e.code() == "FEM005" && e.to_string().contains("contact penalty"), "{e}");
+    let mut p = base();
+    p.contact = Some(NlContact {
+        facets_a: vec![0],
+        facets_b: vec![100_000],
+        penalty: 1.0,
+        search_radius: 0.1,
+        penetration_tolerance: 0.01,
+        max_augmentations: 5,
+    });
+    assert_eq!(solve(&p, &NlStep::static_step(&p, 1.0)).code(), "FEM010");
     // Pushing the x = 1 face past x = 0 (every element inverts) with no room to cut back: FEM012, not a panic.
     let mut p = base();
     let nodes = p.mesh.nodes().to_vec();

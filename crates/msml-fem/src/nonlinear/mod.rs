@@ -1,6 +1,6 @@
 //! Large-deformation (total Lagrangian) solid mechanics: hyperelastic materials per element region, P1/P2
 //! tets with a mean-dilatation (P2/P0) treatment of near-incompressibility, follower pressure, dead point
-//! loads, tension-only cables, Newton–Raphson with line search and adaptive increments organised in
+//! loads, tension-only cables, frictionless deformed-configuration contact (augmented Lagrangian), Newton–Raphson with line search and adaptive increments organised in
 //! Abaqus-like steps, displacement control past limit points, and implicit dynamics (Newmark).
 //!
 //! # Units
@@ -15,6 +15,7 @@
 //! increments prescribe the controlled displacement (so the solution can pass a load maximum).
 
 pub mod cable;
+pub mod contact;
 pub mod element;
 pub mod linalg;
 pub mod material;
@@ -111,7 +112,7 @@ pub struct NlProblem {
     pub point_loads: Vec<PointLoad>,
     /// Tension-only cables (chordae, springs).
     pub cables: Vec<Cable>,
-    /// Contact, if any. Not implemented yet: `solve_nonlinear` rejects `Some` with FEM005.
+    /// Contact, if any (deformed configuration, augmented Lagrangian: nonlinear/contact.rs).
     pub contact: Option<NlContact>,
     /// Body force per reference volume [kPa/mm = mN/mm³] at body-force factor 1 (e.g. ρ g).
     pub body_force: [f64; 3],

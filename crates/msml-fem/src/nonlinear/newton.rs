@@ -2,6 +2,7 @@
 //! Newmark implicit dynamics.
 
 use super::cable::{cable_force, validate as validate_cable};
+use super::contact::{ContactModel, ContactState};
 use super::element::element_state;
 use super::linalg::ReducedSystem;
 use super::pressure::facet_pressure;
@@ -28,6 +29,8 @@ pub(crate) struct Evaluation {
     pub stress: Vec<[f64; 6]>,
     /// Cable forces.
     pub cable_forces: Vec<f64>,
+    /// Contact pressures, selected pairs and tractions (with contact).
+    pub contact: Option<ContactState>,
 }
 
 /// Loads at one load state: pressure per set, point forces, body-force factor.
@@ -81,6 +84,8 @@ pub(crate) struct Model<'a> {
     pub constrained: Vec<usize>,
     body_unit: Vec<f64>,
     mass: Option<Vec<f64>>,
+    /// Contact pairs, multipliers and candidates (nonlinear/contact.rs).
+    pub contact: Option<ContactModel>,
     /// Largest force scale of the converged increments so far (as Abaqus' time-averaged force): the residual
     /// test stays meaningful when the current forces vanish (e.g. at the end of a rigid rotation).
     pub force_scale: f64,
@@ -97,9 +102,8 @@ fn validate(p: &NlProblem, steps: &[NlStep]) -> Result<(), FemError> {
             expected: mesh.n_tets(),
         });
     }
-    if p.contact.is_some() {
-        // Not silently ignored: the deformed-configuration contact is not implemented yet.
-        return Err(cfg("contact", "contact is not supported by the nonlinear solver yet".into()));
+    if let Some(c) = &p.contact {
+        super::contact::validate(c, mesh.facets().len())?;
     }
     if p.regions.is_empty() {
         return Err(cfg("regions", "no material region".into()));
@@ -200,40 +204,65 @@ fn validate(p: &NlProblem, steps: &[NlStep]) -> Result<(), FemError> {
 impl<'a> Model<'a> {
     pub(crate) fn new(p: &'a NlProblem, need_mass: bool) -> Model<'a> {
         let mesh = &p.mesh;
-        let mut groups: Vec<Vec<usize>> = (0..mesh.n_tets()).map(|t| mesh.tet(t).to_vec()).collect();
-        for c in &p.cables {
-            let mut g: Vec<usize> = Vec::new();
-            for end in [&c.a, &c.b] {
-                if let super::CableEnd::Patch(pp) = end {
-                    g.extend(pp.iter().map(|x| x.0));
-                }
-            }
-            g.sort_unstable();
-            g.dedup();
-            groups.push(g);
-        }
         let constrained: Vec<usize> = p.prescribed.iter().map(|d| 3 * d.node + d.component).collect();
-        let sys = ReducedSystem::new(mesh.n_nodes(), groups.iter().map(|g| g.as_slice()), &constrained);
-        let body_unit = body_force_load(mesh, p.body_force);
-        let mass = need_mass.then(|| {
-            let rule = tet_rule(4);
-            let mut val = sys.pattern.template.val.clone();
-            for t0 in (0..mesh.n_tets()).step_by(CHUNK) {
-                let t1 = (t0 + CHUNK).min(mesh.n_tets());
-                let me: Vec<Vec<f64>> = (t0..t1)
-                    .into_par_iter()
-                    .map(|t| {
-                        let x: Vec<[f64; 3]> = mesh.tet(t).iter().map(|&v| mesh.nodes()[v]).collect();
-                        element_mass(&x, mesh.order(), p.regions[p.element_region[t]].density, &rule)
-                    })
-                    .collect();
-                for (t, m) in (t0..t1).zip(&me) {
-                    sys.pattern.scatter(&mut val, mesh.tet(t), m);
-                }
-            }
-            val
+        let contact = p.contact.as_ref().map(|c| {
+            let mut cm = ContactModel::new(mesh, c);
+            cm.search(mesh.nodes());
+            cm
         });
-        Model { p, sys, constrained, body_unit, mass, force_scale: 0.0 }
+        let sys = system(p, contact.as_ref(), &constrained);
+        let body_unit = body_force_load(mesh, p.body_force);
+        let mass = need_mass.then(|| mass_values(p, &sys));
+        Model { p, sys, constrained, body_unit, mass, contact, force_scale: 0.0 }
+    }
+
+    /// Current node positions for the displacement `u`.
+    fn positions(&self, u: &[f64]) -> Vec<[f64; 3]> {
+        self.p.mesh.nodes().iter().enumerate().map(|(i, x)| std::array::from_fn(|k| x[k] + u[3 * i + k])).collect()
+    }
+
+    /// Contact at the start of an increment from `u`: candidate search (pattern rebuilt if it gained couplings);
+    /// returns the multipliers to restore on a cut-back.
+    fn contact_begin(&mut self, u: &[f64]) -> Option<Vec<(Vec<f64>, Vec<Option<u32>>)>> {
+        let x = self.positions(u);
+        let c = self.contact.as_mut()?;
+        let grew = c.search(&x);
+        let saved = c.multipliers();
+        if grew {
+            self.rebuild_pattern();
+        }
+        Some(saved)
+    }
+
+    /// Contact after a converged solve at `u`: re-search (a newly found active pair → solve again), then the
+    /// Uzawa update while the penetration exceeds the tolerance. Returns `true` to solve the increment again.
+    fn contact_after(&mut self, u: &[f64], ev: &Evaluation, augmentations: &mut usize, passes: &mut usize) -> bool {
+        let x = self.positions(u);
+        let (Some(c), Some(st)) = (self.contact.as_mut(), ev.contact.as_ref()) else { return false };
+        let (tol, max_aug) = c.limits();
+        *passes += 1;
+        let (grew, missing) = c.recheck(&x, st);
+        let again = if missing && *passes <= max_aug + 3 {
+            true
+        } else if st.max_penetration > tol && *augmentations < max_aug {
+            c.augment(st);
+            *augmentations += 1;
+            true
+        } else {
+            false
+        };
+        if grew {
+            self.rebuild_pattern();
+        }
+        again
+    }
+
+    /// New pattern (elements, cables and all contact couplings so far) and symbolic factorisation.
+    fn rebuild_pattern(&mut self) {
+        self.sys = system(self.p, self.contact.as_ref(), &self.constrained);
+        if self.mass.is_some() {
+            self.mass = Some(mass_values(self.p, &self.sys));
+        }
     }
 
     fn fibre(&self, t: usize) -> [f64; 3] {
@@ -348,6 +377,8 @@ impl<'a> Model<'a> {
         for c in &self.p.cables {
             cable_forces.push(cable_force(c, mesh.nodes(), u, &mut fint, want_k.then_some(&mut entries)));
         }
+        let contact =
+            self.contact.as_ref().map(|c| c.evaluate(&self.positions(u), &mut fint, want_k.then_some(&mut entries)));
         for (r, c, v) in entries {
             let pos = self.sys.pattern.position(r / 3, r % 3, c / 3, c % 3);
             k[pos] += v;
@@ -359,8 +390,50 @@ impl<'a> Model<'a> {
         if residual.iter().any(|x| !x.is_finite()) {
             return None;
         }
-        Some(Evaluation { residual, scale, tangent: k, stress, cable_forces })
+        Some(Evaluation { residual, scale, tangent: k, stress, cable_forces, contact })
     }
+}
+
+/// The reduced system on the pattern of the elements, the cables and the contact couplings.
+fn system(p: &NlProblem, contact: Option<&ContactModel>, constrained: &[usize]) -> ReducedSystem {
+    let mesh = &p.mesh;
+    let mut groups: Vec<Vec<usize>> = (0..mesh.n_tets()).map(|t| mesh.tet(t).to_vec()).collect();
+    for c in &p.cables {
+        let mut g: Vec<usize> = Vec::new();
+        for end in [&c.a, &c.b] {
+            if let super::CableEnd::Patch(pp) = end {
+                g.extend(pp.iter().map(|x| x.0));
+            }
+        }
+        g.sort_unstable();
+        g.dedup();
+        groups.push(g);
+    }
+    if let Some(c) = contact {
+        groups.extend(c.groups.iter().map(|g| g.to_vec()));
+    }
+    ReducedSystem::new(mesh.n_nodes(), groups.iter().map(|g| g.as_slice()), constrained)
+}
+
+/// Consistent mass matrix values on the pattern of `sys`.
+fn mass_values(p: &NlProblem, sys: &ReducedSystem) -> Vec<f64> {
+    let mesh = &p.mesh;
+    let rule = tet_rule(4);
+    let mut val = sys.pattern.template.val.clone();
+    for t0 in (0..mesh.n_tets()).step_by(CHUNK) {
+        let t1 = (t0 + CHUNK).min(mesh.n_tets());
+        let me: Vec<Vec<f64>> = (t0..t1)
+            .into_par_iter()
+            .map(|t| {
+                let x: Vec<[f64; 3]> = mesh.tet(t).iter().map(|&v| mesh.nodes()[v]).collect();
+                element_mass(&x, mesh.order(), p.regions[p.element_region[t]].density, &rule)
+            })
+            .collect();
+        for (t, m) in (t0..t1).zip(&me) {
+            sys.pattern.scatter(&mut val, mesh.tet(t), m);
+        }
+    }
+    val
 }
 
 fn norm(v: &[f64]) -> f64 {
@@ -423,42 +496,71 @@ where
             let t1 = t + dt;
             let tau = t1 / step.time;
             let presc: Vec<f64> = presc_prev.iter().zip(&step.prescribed).map(|(a, b)| a + tau * (b - a)).collect();
-            let attempt = match step.control {
-                StepControl::Load => {
-                    let l = LoadState::lerp(&loads_prev, &loads_end, tau);
-                    let dyn_ = step.dynamics.map(|d| (d, dt));
-                    let guess = match (&last_du, dyn_) {
-                        (Some((du, dtp)), None) if options.extrapolate => {
-                            let r = dt / dtp;
-                            let mut g: Vec<f64> = u.iter().zip(du).map(|(a, b)| a + r * b).collect();
+            // Contact: candidates at the increment start; after each converged solve, a re-search and the
+            // augmented-Lagrangian updates, each followed by another solve of the same increment from its result.
+            let saved = model.contact_begin(&u);
+            let mut restart: Option<Vec<f64>> = None;
+            let (mut augmentations, mut passes, mut earlier_iterations) = (0, 0, 0);
+            let attempt = loop {
+                let a = match step.control {
+                    StepControl::Load => {
+                        let l = LoadState::lerp(&loads_prev, &loads_end, tau);
+                        let dyn_ = step.dynamics.map(|d| (d, dt));
+                        let guess = match (restart.take(), &last_du, dyn_) {
+                            (Some(g), ..) => Some(g),
+                            (None, Some((du, dtp)), None) if options.extrapolate => {
+                                let r = dt / dtp;
+                                let mut g: Vec<f64> = u.iter().zip(du).map(|(a, b)| a + r * b).collect();
+                                for &d in &model.constrained {
+                                    g[d] = u[d];
+                                }
+                                Some(g)
+                            }
+                            _ => None,
+                        };
+                        newton_increment(&mut model, &u, guess, &presc, &l, None, dyn_, &kin, options, &mut summary)
+                            .map(|(un, ev, it, res)| (un, ev, it, res, tau))
+                    }
+                    StepControl::Displacement { node, component, target } => {
+                        let goal = disp_start + tau * (target - disp_start);
+                        newton_increment(
+                            &mut model,
+                            &u,
+                            restart.take(),
+                            &presc,
+                            &LoadState::lerp(&loads_prev, &loads_end, lambda),
+                            Some((3 * node + component, goal, &loads_prev, &dloads, lambda)),
+                            None,
+                            &kin,
+                            options,
+                            &mut summary,
+                        )
+                        .map(|(un, ev, it, res)| {
+                            let lam = res.1;
+                            (un, ev, it, res, lam)
+                        })
+                    }
+                };
+                match a {
+                    Ok(mut r) => {
+                        if model.contact_after(&r.0, &r.1, &mut augmentations, &mut passes) {
+                            earlier_iterations += r.2;
+                            let mut g = std::mem::take(&mut r.0);
                             for &d in &model.constrained {
                                 g[d] = u[d];
                             }
-                            Some(g)
+                            restart = Some(g);
+                            continue;
                         }
-                        _ => None,
-                    };
-                    newton_increment(&mut model, &u, guess, &presc, &l, None, dyn_, &kin, options, &mut summary)
-                        .map(|(un, ev, it, res)| (un, ev, it, res, tau))
-                }
-                StepControl::Displacement { node, component, target } => {
-                    let goal = disp_start + tau * (target - disp_start);
-                    newton_increment(
-                        &mut model,
-                        &u,
-                        None,
-                        &presc,
-                        &LoadState::lerp(&loads_prev, &loads_end, lambda),
-                        Some((3 * node + component, goal, &loads_prev, &dloads, lambda)),
-                        None,
-                        &kin,
-                        options,
-                        &mut summary,
-                    )
-                    .map(|(un, ev, it, res)| {
-                        let lam = res.1;
-                        (un, ev, it, res, lam)
-                    })
+                        r.2 += earlier_iterations;
+                        break Ok(r);
+                    }
+                    Err(e) => {
+                        if let (Some(c), Some(l)) = (model.contact.as_mut(), saved) {
+                            c.set_multipliers(l);
+                        }
+                        break Err(e);
+                    }
                 }
             };
             match attempt {
@@ -498,8 +600,8 @@ where
                         stress: ev.stress,
                         cable_forces: ev.cable_forces,
                         reactions,
-                        contact_pressure: Vec::new(),
-                        max_penetration: 0.0,
+                        contact_pressure: ev.contact.as_ref().map(|c| c.pressure.clone()).unwrap_or_default(),
+                        max_penetration: ev.contact.as_ref().map_or(0.0, |c| c.max_penetration),
                     };
                     on_increment(&state).map_err(|source| RunError::Output { step: si, source })?;
                     summary.load_factor = load_factor;
