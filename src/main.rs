@@ -16,6 +16,7 @@ use clap::{CommandFactory, Parser, Subcommand};
 use msml_closure as _;
 use msml_example_op as _;
 use msml_hiflow3 as _;
+use msml_mech as _;
 use msml_meshing as _;
 use msml_mvr as _;
 use msml_post as _;

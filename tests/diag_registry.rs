@@ -100,8 +100,8 @@ fn every_code_in_the_sources_is_registered_and_every_registered_code_is_used() {
 #[test]
 fn the_scan_finds_codes_and_nothing_else() {
     let t: Vec<String> =
-        tokens("E063 xE064 E0651 \"W030\" FEM007: Q101 codes::E531,").into_iter().map(|t| t.0).collect();
-    assert_eq!(t, ["E063", "W030", "FEM007", "Q101", "E531"]);
+        tokens("E063 xE064 E0651 \"W030\" FEM007: Q101 codes::E534,").into_iter().map(|t| t.0).collect();
+    assert_eq!(t, ["E063", "W030", "FEM007", "Q101", "E534"]);
 }
 
 #[test]

@@ -96,3 +96,106 @@ fn the_binary_uses_every_msml_crate_it_depends_on() {
         assert!(src.contains(&format!("{ident}::")) || src.contains(&format!("use {ident}")), "src/ never uses {d}");
     }
 }
+
+/// The non-test Rust code of a crate's `src/` (comments and everything from the first `#[cfg(test)]` on dropped),
+/// as (file, line number, code) triples.
+fn code_lines(krate: &str) -> Vec<(String, usize, String)> {
+    fn walk(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+        let mut entries: Vec<_> = std::fs::read_dir(dir).unwrap().flatten().map(|e| e.path()).collect();
+        entries.sort();
+        for p in entries {
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|e| e == "rs") && !p.ends_with("tests.rs") {
+                out.push(p);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(&Path::new(ROOT).join("crates").join(krate).join("src"), &mut files);
+    let mut out = Vec::new();
+    for f in files {
+        let text = std::fs::read_to_string(&f).unwrap();
+        for (i, line) in text.lines().enumerate() {
+            if line.trim_start().starts_with("#[cfg(test)]") {
+                break;
+            }
+            let code = line.split("//").next().unwrap_or("").to_string();
+            if !code.trim().is_empty() {
+                out.push((f.display().to_string(), i + 1, code));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn msml_core_and_msml_fem_name_no_exporter() {
+    // Exporter knowledge (the default exporter, the `hf3_` extension prefix) is data on the exporter's
+    // registration; the engine and the FEM library are generic. Comments may cite where a convention comes from.
+    let names = ["hiflow", "hf3", "calculix", "ccx", "mitral"];
+    let mut found = Vec::new();
+    for krate in ["msml-core", "msml-fem"] {
+        for (file, line, code) in code_lines(krate) {
+            let lower = code.to_lowercase();
+            if let Some(n) = names.iter().find(|n| lower.contains(**n)) {
+                found.push(format!("{file}:{line}: `{n}` in `{}`", code.trim()));
+            }
+        }
+    }
+    assert!(found.is_empty(), "exporter names in msml-core/msml-fem code:\n{}", found.join("\n"));
+}
+
+#[test]
+fn physical_constants_and_conversions_are_defined_once() {
+    // A numeric `const` of one name in two crates is two definitions that can drift apart; the Lamé conversion
+    // and the MVR chordae strength each have one home (msml-fem's `Material::from_young_poisson`,
+    // `msml_mech::mvr::CHORDAE_PULL_STRENGTH`).
+    let mut consts: std::collections::BTreeMap<String, Vec<String>> = Default::default();
+    let mut lame = Vec::new();
+    let mut pull = Vec::new();
+    for krate in members() {
+        for (file, line, code) in code_lines(&krate) {
+            let t = code.trim();
+            if let Some(rest) = t.strip_prefix("pub const ").or_else(|| t.strip_prefix("const ")) {
+                if let Some((name, ty)) = rest.split_once(':') {
+                    if ty.trim_start().starts_with("f64") || ty.trim_start().starts_with("f32") {
+                        consts.entry(name.trim().to_string()).or_default().push(format!("{krate}: {file}:{line}"));
+                    }
+                }
+            }
+            if t.contains("(1.0 - 2.0 * nu)") && t.contains("(1.0 + nu)") {
+                lame.push(format!("{file}:{line}"));
+            }
+            if t.contains("chordae_pull_strength = 120") || t.contains("=> 120.0") {
+                pull.push(format!("{file}:{line}"));
+            }
+        }
+    }
+    let twice: Vec<String> = consts
+        .into_iter()
+        .filter(|(_, at)| {
+            let crates: BTreeSet<&str> = at.iter().map(|a| a.split(':').next().unwrap()).collect();
+            crates.len() > 1
+        })
+        .map(|(n, at)| format!("{n}: {}", at.join(", ")))
+        .collect();
+    assert!(twice.is_empty(), "a float constant defined in several crates:\n{}", twice.join("\n"));
+    assert!(
+        lame.len() == 1 && lame[0].contains("msml-fem/src/assembly.rs"),
+        "the Lamé conversion is written outside msml-fem's Material::from_young_poisson: {lame:?}"
+    );
+    assert!(pull.is_empty(), "the chordae strength 120 is written outside msml_mech::mvr: {pull:?}");
+}
+
+#[test]
+fn every_crate_opts_into_the_workspace_lints() {
+    let root = std::fs::read_to_string(Path::new(ROOT).join("Cargo.toml")).unwrap();
+    assert!(root.contains("[workspace.lints.rust]") && root.contains("unsafe_code = \"forbid\""), "root Cargo.toml");
+    let mut missing: Vec<String> =
+        members().into_iter().filter(|k| !manifest(k).contains("[lints]\nworkspace = true")).collect();
+    if !root.contains("[lints]\nworkspace = true") {
+        missing.push("msml (root)".into());
+    }
+    assert!(missing.is_empty(), "crates without `[lints] workspace = true`: {missing:?}");
+}

@@ -29,5 +29,5 @@ pub mod writer;
 pub use error::{codes, DeckError, DeckWarning, Loc};
 pub use model::*;
 pub use reader::{looks_like_deck, parse_deck, read_deck};
-pub use solve::{build_problem, solve_deck, DeckOutcome, DeckProblem, SolveDeckError};
+pub use solve::{build_problem, solve_deck, solve_parsed_deck, DeckOutcome, DeckProblem, SolveDeckError};
 pub use writer::write_deck;

@@ -57,8 +57,10 @@ impl Ctx<'_> {
     }
 }
 
+/// Lamé (λ, μ) from (E, ν): msml-fem's one conversion.
 fn lame(e: f64, nu: f64) -> (f64, f64) {
-    (e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)), e / (2.0 * (1.0 + nu)))
+    let m = msml_fem::Material::from_young_poisson(e, nu, 0.0);
+    (m.lambda, m.mu)
 }
 
 /// Map a (valid, as read by [`crate::read_deck`]) deck onto an msml-fem nonlinear problem.
@@ -478,12 +480,25 @@ pub fn solve_deck(
     for w in &warnings {
         log(&format!("{}:{}:{}: warning {}: {}", path.display(), w.loc.line, w.loc.column, w.code, w.message));
     }
-    let dp = build_problem(&deck, path)?;
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("deck").to_string();
+    solve_parsed_deck(&deck, path, &stem, out, log, cancelled)
+}
+
+/// [`solve_deck`] for a deck already in memory (e.g. written by an exporter): `path` names it in messages, the
+/// results are `<out>/<stem>.pvd` with one `.vtu` per converged increment, staged as in [`solve_deck`].
+pub fn solve_parsed_deck(
+    deck: &Deck,
+    path: &Path,
+    stem: &str,
+    out: &Path,
+    log: &mut dyn FnMut(&str),
+    cancelled: &dyn Fn() -> bool,
+) -> Result<DeckOutcome, SolveDeckError> {
+    let dp = build_problem(deck, path)?;
     for n in &dp.notes {
         log(&format!("{}: note: {n}", path.display()));
     }
-    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("deck").to_string();
-    let mut writer = crate::results::SeriesStaging::new(out, &stem, &deck, &dp).map_err(SolveDeckError::Output)?;
+    let mut writer = crate::results::SeriesStaging::new(out, stem, deck, &dp).map_err(SolveDeckError::Output)?;
     let mut increments = 0;
     let result = solve_nonlinear::<SolveDeckError, _>(&dp.problem, &dp.steps, &NlOptions::default(), |inc| {
         increments += 1;

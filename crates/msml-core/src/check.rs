@@ -26,7 +26,7 @@ use petgraph::graph::{DiGraph, NodeIndex};
 
 use crate::alphabet::{load_alphabet as load_alphabet_impl, Alphabet, ArgDef, Category, OperatorDef};
 use crate::diag::{apply_strict, did_you_mean, list_names, Diagnostic};
-use crate::exporter::{find_exporter, registered_exporters};
+use crate::exporter::{default_exporter, extension_prefixes, find_exporter, registered_exporters};
 use crate::features::{self, EnumKind};
 use crate::model::{self, ElementDecl, MsmlFile, TaskDecl};
 use crate::operator::registered_operators;
@@ -42,9 +42,6 @@ use crate::xml::XmlAttr;
 
 pub mod inputs;
 
-/// The exporter used when none is named.
-pub const DEFAULT_EXPORTER: &str = "hiflow3";
-
 /// What to check.
 #[derive(Default)]
 pub struct CheckOptions {
@@ -56,7 +53,8 @@ pub struct CheckOptions {
     pub embedded_alphabet: Vec<(String, String)>,
     /// Promote advisory warnings (logical types, unknown element parameters, …) to errors.
     pub strict: bool,
-    /// Exporter name (default [`DEFAULT_EXPORTER`]).
+    /// Exporter name (default: the registered exporter marked `default`, see
+    /// [`crate::exporter::default_exporter`]).
     pub exporter: Option<String>,
     /// `--set NAME=VALUE` and `--set task.param=VALUE`, in command-line order.
     pub sets: Vec<(String, String)>,
@@ -385,7 +383,12 @@ impl<'a> Linker<'a> {
                 self.plan_outputs(i, t, op);
             }
         }
-        let exporter_name = self.opts.exporter.clone().unwrap_or_else(|| DEFAULT_EXPORTER.to_string());
+        let exporter_name = self
+            .opts
+            .exporter
+            .clone()
+            .or_else(|| default_exporter().map(|r| r.name.to_string()))
+            .unwrap_or_else(|| "(default)".to_string());
         let exporter_reg = find_exporter(&exporter_name);
         if (self.opts.exporter.is_some() || file.scene.is_some()) && exporter_reg.is_none() {
             let names: Vec<&str> = registered_exporters().iter().map(|r| r.name).collect();
@@ -1499,7 +1502,7 @@ impl<'a> Linker<'a> {
                                 Some("0 = prepare the solver input only, 1 = sequential, n = n MPI processes".into());
                         }
                     },
-                    n if n.starts_with("hf3_") => {
+                    n if extension_prefixes().iter().any(|p| n.starts_with(p)) => {
                         s.extra.insert(a.name.clone(), a.value.clone());
                     }
                     _ => {
@@ -1515,8 +1518,9 @@ impl<'a> Linker<'a> {
                         ];
                         let h = did_you_mean(&a.name, known.iter().copied()).unwrap_or_else(|| {
                             format!(
-                                "known attributes: {} (and exporter extensions `hf3_*`)",
-                                list_names(known.iter().copied())
+                                "known attributes: {} (and exporter extensions {})",
+                                list_names(known.iter().copied()),
+                                extension_prefixes().iter().map(|p| format!("`{p}*`")).collect::<Vec<_>>().join(", ")
                             )
                         });
                         self.warn("W003", &a.span, format!("unknown solver attribute `{}`", a.name)).help = Some(h);

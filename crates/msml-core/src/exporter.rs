@@ -1,5 +1,6 @@
-//! Exporters: the node that turns the scene and environment into solver input (and, for `hiflow3`, runs the
-//! solver). Each exporter declares what it supports **as data** ([`FeatureSet`]); `msml check --exporter NAME`
+//! Exporters: the node that turns the scene and environment into solver input (and, for some, runs the
+//! solver). What is specific to one exporter — whether it is the default, the prefix of its `<solver>`
+//! extension attributes — is data on its [`ExporterRegistration`]; msml-core names no exporter. Each exporter declares what it supports **as data** ([`FeatureSet`]); `msml check --exporter NAME`
 //! compares that with the features a file needs.
 
 use crate::operator::{OperatorError, TaskContext};
@@ -32,7 +33,7 @@ pub struct ExportContext<'a> {
     pub scene: &'a Scene<Value>,
     /// Solver settings and steps.
     pub environment: &'a Environment,
-    /// File name base (`<namebase>_<object>_hf3.xml`).
+    /// File name base of the files the exporter writes (`<namebase>_<object>_…`).
     pub namebase: &'a str,
     /// Output folder, staging and outputs.
     pub task: TaskContext<'a>,
@@ -46,7 +47,7 @@ pub trait Exporter: Send + Sync + 'static {
 
 /// Link-time registration of an exporter.
 pub struct ExporterRegistration {
-    /// Canonical name, e.g. `hiflow3`.
+    /// Canonical name.
     pub name: &'static str,
     /// Other accepted names, e.g. `mitral`.
     pub aliases: &'static [&'static str],
@@ -58,6 +59,12 @@ pub struct ExporterRegistration {
     pub features: fn() -> FeatureSet,
     /// Constructor.
     pub make: fn() -> Box<dyn Exporter>,
+    /// Whether this is the exporter used when a file or the command line names none (one registration sets it;
+    /// if several did, the first by name wins).
+    pub default: bool,
+    /// Prefix of the `<solver>` extension attributes the exporter reads (e.g. `xy_`): such attributes are kept in
+    /// [`crate::scene::SolverSettings::extra`] without the unknown-attribute warning.
+    pub extension_prefix: Option<&'static str>,
 }
 
 inventory::collect!(ExporterRegistration);
@@ -65,6 +72,19 @@ inventory::collect!(ExporterRegistration);
 /// Find an exporter by name or alias.
 pub fn find_exporter(name: &str) -> Option<&'static ExporterRegistration> {
     inventory::iter::<ExporterRegistration>.into_iter().find(|r| r.name == name || r.aliases.contains(&name))
+}
+
+/// The exporter used when none is named: the registration marked `default` (first by name).
+pub fn default_exporter() -> Option<&'static ExporterRegistration> {
+    registered_exporters().into_iter().find(|r| r.default)
+}
+
+/// The extension-attribute prefixes of every registered exporter, sorted, each once.
+pub fn extension_prefixes() -> Vec<&'static str> {
+    let mut v: Vec<&'static str> = registered_exporters().iter().filter_map(|r| r.extension_prefix).collect();
+    v.sort_unstable();
+    v.dedup();
+    v
 }
 
 /// Every registered exporter, sorted by name.

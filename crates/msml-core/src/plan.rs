@@ -84,7 +84,7 @@ pub struct Plan {
     pub file: PathBuf,
     /// Its folder; relative input paths resolve against it.
     pub base_dir: PathBuf,
-    /// Default output folder name stem (`<file stem>`), used for `out_<stem>` and HiFlow3 file names.
+    /// Default output folder name stem (`<file stem>`), used for `out_<stem>` and the exporters' file names.
     pub namebase: String,
     /// Tasks in execution order.
     pub tasks: Vec<PlannedTask>,

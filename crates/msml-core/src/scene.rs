@@ -117,7 +117,7 @@ pub struct SolverSettings {
     pub mass: String,
     /// `numParallelProcessesOnCPU`; `Some(0)` = prepare only.
     pub num_parallel_processes: Option<u32>,
-    /// Exporter extension attributes (`hf3_*`) and other unknown attributes, raw.
+    /// Exporter extension attributes (each exporter's registered prefix) and other unknown attributes, raw.
     pub extra: BTreeMap<String, String>,
     /// Declaration site (default span when absent).
     pub span: Span,

@@ -34,6 +34,8 @@ msml_core::inventory::submit! {
             structural: &[],
         },
         make: || Box::new(NoExport),
+        default: false,
+        extension_prefix: None,
     }
 }
 
@@ -53,6 +55,8 @@ msml_core::inventory::submit! {
             structural: &["sets_nodes", "sets_elements", "sets_surfaces"],
         },
         make: || Box::new(NoExport),
+        default: false,
+        extension_prefix: None,
     }
 }
 

@@ -165,7 +165,7 @@ fn shell_bench() {
     );
     let opts_cg = RunOptions {
         output_every: 5,
-        linear_solver: LinearSolver::cg_from_hiflow("SGAUSS_SEIDEL", 1500, 1e-8, 1e-20).unwrap(),
+        linear_solver: LinearSolver::cg_from_names("SGAUSS_SEIDEL", 1500, 1e-8, 1e-20).unwrap(),
         ..Default::default()
     };
     let an40 = Analysis::Dynamic {

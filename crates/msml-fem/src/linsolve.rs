@@ -24,7 +24,7 @@ pub enum Preconditioner {
 
 impl Preconditioner {
     /// Parses a HiFlow3 preconditioner name (case-insensitive); `None` for unsupported names.
-    pub fn from_hiflow_name(name: &str) -> Option<Preconditioner> {
+    pub fn from_name(name: &str) -> Option<Preconditioner> {
         match name.trim().to_ascii_uppercase().as_str() {
             "NOPRECOND" | "NONE" => Some(Preconditioner::None),
             "JACOBI" => Some(Preconditioner::Jacobi),
@@ -55,9 +55,9 @@ pub enum LinearSolver {
 impl LinearSolver {
     /// From HiFlow3 names: `SolverName` (`CG`; anything else with Cholesky semantics is rejected by the
     /// caller) and `PreconditionerName`.
-    pub fn cg_from_hiflow(precond: &str, max_iterations: usize, abs_tol: f64, rel_tol: f64) -> Option<LinearSolver> {
+    pub fn cg_from_names(precond: &str, max_iterations: usize, abs_tol: f64, rel_tol: f64) -> Option<LinearSolver> {
         Some(LinearSolver::Cg {
-            preconditioner: Preconditioner::from_hiflow_name(precond)?,
+            preconditioner: Preconditioner::from_name(precond)?,
             max_iterations,
             abs_tolerance: abs_tol,
             rel_tolerance: rel_tol,

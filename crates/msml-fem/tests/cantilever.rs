@@ -140,7 +140,7 @@ fn cg_preconditioners_agree_with_cholesky() {
     let direct = solve_static(&pr, 1.0, &RunOptions::default()).unwrap();
     for name in ["SGAUSS_SEIDEL", "JACOBI", "NOPRECOND"] {
         let opts = RunOptions {
-            linear_solver: LinearSolver::cg_from_hiflow(name, 20000, 1e-14, 1e-13).unwrap(),
+            linear_solver: LinearSolver::cg_from_names(name, 20000, 1e-14, 1e-13).unwrap(),
             ..Default::default()
         };
         let mut its = 0;
@@ -166,11 +166,11 @@ fn cg_preconditioners_agree_with_cholesky() {
     }
     // SGS needs fewer iterations than plain CG; a tiny iteration limit is an error naming the step.
     let opts = RunOptions {
-        linear_solver: LinearSolver::cg_from_hiflow("SGAUSS_SEIDEL", 3, 1e-14, 0.0).unwrap(),
+        linear_solver: LinearSolver::cg_from_names("SGAUSS_SEIDEL", 3, 1e-14, 0.0).unwrap(),
         ..Default::default()
     };
     let err = solve_static(&pr, 1.0, &opts).unwrap_err();
     assert_eq!(err.code(), "FEM007");
     assert!(err.to_string().contains("step 0"), "{err}");
-    assert!(Preconditioner::from_hiflow_name("ILU2").is_none());
+    assert!(Preconditioner::from_name("ILU2").is_none());
 }

@@ -10,8 +10,8 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 
 use msml_core::exporter::{ExportContext, Exporter, ExporterRegistration, FeatureSet};
-use msml_core::scene::SceneElement;
-use msml_core::{codes, Code, OperatorError, Value};
+use msml_core::{codes, OperatorError, Value};
+use msml_mech::{Constraint, Load, MechModel};
 
 /// A mechanical problem in CalculiX terms. Node and element numbers in the deck are 1-based (index + 1).
 #[derive(Debug, Clone, Default)]
@@ -221,14 +221,39 @@ pub fn read_dat_displacements(text: &str) -> Result<BTreeMap<usize, [f64; 3]>, S
 /// * `pointwiseForceConstraint` (chordae) → `*CLOAD` of `ChordaePullStrength × vector` (120 as in the MVR
 ///   scene, or the `hf3_ChordaePullStrength` solver attribute) spread with the barycentric weights of the closest
 ///   boundary facet point ([`crate::solve::chordae_forces`]);
-/// * `surfacePressure` only with pressure 0 (the MVR placeholder); `mvGeometryConstraint` is ignored.
+/// * `surfacePressure` → `*DLOAD … P<face>` on the face of the tet owning each facet (pressure 0, the MVR
+///   placeholder, writes nothing); `forceConstraint` → `*CLOAD`; `springMeshToFixed` → SPRINGA to a fixed anchor
+///   node with a straight-line `*SPRING, NONLINEAR` table (tension and compression);
+/// * `corotatedElasticMaterial` → `*STEP, NLGEOM` with `*HYPERELASTIC, NEO HOOKE` of the same small-strain moduli
+///   (the nonlinear model; pressures then follow the deformed faces); `mvGeometryConstraint` is ignored.
+///
+/// The scene is read through the typed model ([`msml_mech::MechModel`]), whose errors (E701–E713) carry the MSML
+/// location.
 #[derive(Default)]
 pub struct CalculixExporter;
 
-/// What the `calculix` exporter supports: the same scene vocabulary as `hiflow3`, because it writes the same
-/// mechanical problem (see [`crate::exporter::hiflow3_features`]).
+/// What the `calculix` exporter supports: the `hiflow3` vocabulary (it writes the same MVR problem, see
+/// [`crate::exporter::hiflow3_features`]) plus what the deck can say beyond it: the co-rotated (large-rotation)
+/// material, nodal forces, springs to fixed points and non-zero facet pressures.
 pub fn calculix_features() -> FeatureSet {
-    crate::exporter::hiflow3_features()
+    FeatureSet {
+        element_tags: &[
+            "linearElasticMaterial",
+            "corotatedElasticMaterial",
+            "mass",
+            "materialID",
+            "fixedConstraint",
+            "displacementConstraint",
+            "displacedPointsConstraint",
+            "pointwiseForceConstraint",
+            "forceConstraint",
+            "springMeshToFixed",
+            "surfacePressure",
+            "mvGeometryConstraint",
+            "displacement",
+        ],
+        ..crate::exporter::hiflow3_features()
+    }
 }
 
 msml_core::inventory::submit! {
@@ -239,69 +264,58 @@ msml_core::inventory::submit! {
         description: "CalculiX/Abaqus .inp deck (C3D4/C3D10, static, ring displacements and chordae loads); prepare only",
         features: calculix_features,
         make: || Box::new(CalculixExporter),
+        default: false,
+        // It reads `hf3_ChordaePullStrength`, the hiflow3 exporter's extension.
+        extension_prefix: None,
     }
 }
 
-fn ccx_err(code: Code, e: &SceneElement<Value>, msg: String) -> OperatorError {
-    OperatorError::domain(
-        code,
-        format!("{}:{}:{}: <{}>: {msg}", e.span.file.display(), e.span.line, e.span.column, e.tag),
-    )
-}
+/// Elongation reach \[mm\] of the two-point table that writes a linear (tension and compression) spring as
+/// SPRINGA: far beyond any deformation of a mesh in mm, so the table is the straight line f = k·e in practice.
+const LINEAR_SPRING_REACH: f64 = 1.0e6;
 
-fn ccx_floats(e: &SceneElement<Value>, name: &str) -> Result<Vec<f64>, OperatorError> {
-    match e.params.get(name) {
-        Some(Value::ListF(l)) => Ok(l.clone()),
-        Some(Value::ListI(l)) => Ok(l.iter().map(|&x| x as f64).collect()),
-        Some(Value::Float(x)) => Ok(vec![*x]),
-        Some(Value::Int(x)) => Ok(vec![*x as f64]),
-        Some(Value::UInt(x)) => Ok(vec![*x as f64]),
-        Some(other) => Err(ccx_err(codes::E552, e, format!("`{name}`: expected numbers, got {other:?}"))),
-        None => Err(ccx_err(codes::E551, e, format!("has no `{name}`"))),
-    }
-}
-
-fn ccx_triplets(e: &SceneElement<Value>, name: &str) -> Result<Vec<[f64; 3]>, OperatorError> {
-    let v = ccx_floats(e, name)?;
-    if v.len() % 3 != 0 {
-        return Err(ccx_err(codes::E553, e, format!("`{name}`: {} values is not a multiple of 3", v.len())));
-    }
-    Ok(v.chunks(3).map(|c| [c[0], c[1], c[2]]).collect())
-}
-
-/// One vector per point, or one vector for all points.
-fn ccx_pair(
-    e: &SceneElement<Value>,
-    points: Vec<[f64; 3]>,
-    vectors: Vec<[f64; 3]>,
-) -> Result<Vec<([f64; 3], [f64; 3])>, OperatorError> {
-    match vectors.len() {
-        1 => Ok(points.into_iter().map(|p| (p, vectors[0])).collect()),
-        n if n == points.len() => Ok(points.into_iter().zip(vectors).collect()),
-        n => Err(ccx_err(
-            codes::E554,
-            e,
-            format!("{} points but {n} vectors (give one vector, or one per point)", points.len()),
-        )),
-    }
-}
-
-fn ccx_nodes(e: &SceneElement<Value>, n_nodes: usize) -> Result<Vec<usize>, OperatorError> {
-    ccx_floats(e, "indices")?
-        .into_iter()
-        .map(|x| {
-            if x >= 0.0 && x.fract() == 0.0 && (x as usize) < n_nodes {
-                Ok(x as usize)
-            } else {
-                Err(ccx_err(codes::E555, e, format!("node index {x} is not in 0..{n_nodes}")))
-            }
-        })
-        .collect()
+fn ccx_unsupported(loc: &msml_mech::Loc, tag: &str, what: &str) -> OperatorError {
+    OperatorError::domain(codes::E563, format!("{loc}: <{tag}>: {what} is not supported by the calculix exporter"))
 }
 
 impl Exporter for CalculixExporter {
     fn export(&self, ctx: &mut ExportContext<'_>) -> Result<(), OperatorError> {
-        let obj = match ctx.scene.objects.as_slice() {
+        export_deck(ctx, false)
+    }
+}
+
+/// The `abaqus` exporter: the same Abaqus keyword deck as [`CalculixExporter`] (`<namebase>_<obj>.inp`), and
+/// unless the environment asks for the input only (`numParallelProcessesOnCPU="0"`, lifted by `msml run --solve`)
+/// the deck is solved in-process through msml-abaqus (deck → `msml-fem` nonlinear problem, as `msml solve
+/// DECK.inp`): the result series `<namebase>_<obj>_results/<namebase>_<obj>.pvd` is the value of every scene
+/// output id, so workflow tasks that consume `${disp}` run on it.
+#[derive(Default)]
+pub struct AbaqusExporter;
+
+msml_core::inventory::submit! {
+    ExporterRegistration {
+        name: "abaqus",
+        aliases: &[],
+        version: "1.0.0",
+        description: "Abaqus keyword deck (as calculix), solved in-process by msml's deck solver unless prepare only",
+        features: calculix_features,
+        make: || Box::new(AbaqusExporter),
+        default: false,
+        extension_prefix: None,
+    }
+}
+
+impl Exporter for AbaqusExporter {
+    fn export(&self, ctx: &mut ExportContext<'_>) -> Result<(), OperatorError> {
+        export_deck(ctx, true)
+    }
+}
+
+/// Write the deck of the scene's first step; with `solve`, also run it unless prepare only.
+fn export_deck(ctx: &mut ExportContext<'_>, solve: bool) -> Result<(), OperatorError> {
+    {
+        let model = MechModel::from_scene(ctx.scene, ctx.environment)?;
+        let obj = match model.objects.as_slice() {
             [o] => o,
             [] => return Err(OperatorError::domain(codes::E556, "the scene has no object to export")),
             _ => {
@@ -311,154 +325,165 @@ impl Exporter for CalculixExporter {
                 ))
             }
         };
-        let step = ctx
-            .environment
+        let step = model
             .steps
             .first()
             .ok_or_else(|| OperatorError::domain(codes::E557, "the environment has no simulation step"))?;
-        let mesh_decl = obj
-            .mesh
-            .as_ref()
-            .ok_or_else(|| OperatorError::domain(codes::E558, format!("object `{}` has no <mesh>", obj.id)))?;
-        let Value::File(mesh_file) = &mesh_decl.mesh else {
-            return Err(OperatorError::domain(codes::E558, format!("mesh `{}`: expected a mesh file", mesh_decl.id)));
-        };
+        let mesh_file = &obj.mesh.file;
         let grid = msml_geom::io::read_grid(mesh_file).map_err(|e| OperatorError::file(mesh_file, e))?;
         let p1 = crate::solve::fem_mesh(&grid, &mesh_file.display().to_string()).map_err(OperatorError::from)?;
-        let quadratic = mesh_decl.kind == "quadraticTet";
+        let quadratic = obj.mesh.kind == msml_mech::ElementKind::QuadraticTet;
         let mesh = if quadratic { p1.elevate_p2() } else { p1 };
+        obj.check_ranges(mesh.n_nodes(), mesh.facets().len())?;
 
-        // Material.
-        let region = obj
-            .regions
-            .first()
-            .ok_or_else(|| OperatorError::domain(codes::E559, format!("object `{}` has no material region", obj.id)))?;
-        let (mut young, mut poisson, mut density) = (None, None, 1.0);
-        for e in &region.elements {
-            match e.tag.as_str() {
-                "linearElasticMaterial" => {
-                    young = Some(ccx_floats(e, "youngModulus")?[0]);
-                    poisson = Some(ccx_floats(e, "poissonRatio")?[0]);
-                }
-                "mass" => density = ccx_floats(e, "massDensity")?[0],
-                "materialID" => {}
-                other => {
-                    return Err(ccx_err(
-                        codes::E560,
-                        e,
-                        format!("<{other}> is not a material the calculix exporter writes"),
-                    ))
-                }
-            }
-        }
-        let (Some(young), Some(poisson)) = (young, poisson) else {
+        // Material: one region (the deck has one material); a nonlinear law switches on NLGEOM and is written as
+        // the neo-Hooke law with the same small-strain moduli (see `msml_mech::Material::Corotated`).
+        if let Some(r) = obj.regions.get(1) {
             return Err(OperatorError::domain(
-                codes::E559,
-                format!("region `{}` has no <linearElasticMaterial>", region.id),
-            ));
-        };
-        if !(young > 0.0) || !(poisson > -1.0 && poisson < 0.5) {
-            return Err(OperatorError::domain(
-                codes::E561,
-                format!(
-                    "region `{}`: youngModulus {young} must be > 0 and poissonRatio {poisson} in (-1, 0.5)",
-                    region.id
-                ),
+                codes::E560,
+                format!("{}: region `{}`: the calculix exporter writes one material region", r.loc, r.id),
             ));
         }
-        let pull = match ctx.environment.solver.extra.get("hf3_ChordaePullStrength") {
-            Some(v) => v
-                .trim()
-                .parse::<f64>()
-                .map_err(|_| OperatorError::param("hf3_ChordaePullStrength", format!("`{v}` is not a number")))?,
-            None => 120.0,
-        };
+        let region = &obj.regions[0];
+        let (young, poisson) = region.material.young_poisson();
+        let density = region.density.unwrap_or(1.0);
+        let pull = model.solver.extension_f64("hf3_ChordaePullStrength")?.unwrap_or(model.solver.chordae_pull_strength);
 
         let mut deck = CcxDeck { nodes: mesh.nodes().to_vec(), young, poisson, density, ..Default::default() };
+        if region.material.is_nonlinear() {
+            deck.nlgeom = true;
+            deck.neo_hooke = Some(region.material.neo_hooke_c10_d1());
+        }
         deck.elements = (0..mesh.n_tets()).map(|t| mesh.tet(t).to_vec()).collect();
-        let n_nodes = mesh.n_nodes();
         let mut displaced = Vec::new();
         let mut forces = Vec::new();
-        for g in obj.constraints.iter().filter(|g| g.for_step == step.name) {
-            for e in &g.elements {
-                match e.tag.as_str() {
-                    "fixedConstraint" => {
-                        for n in ccx_nodes(e, n_nodes)? {
+        for g in obj.groups_for(&step.name) {
+            for c in &g.constraints {
+                match &c.value {
+                    Constraint::Fixed { nodes } => {
+                        for &n in nodes {
                             deck.displacements.insert(n, [0.0; 3]);
                         }
                     }
-                    "displacementConstraint" => {
-                        let nodes = ccx_nodes(e, n_nodes)?;
-                        let d = ccx_triplets(e, "displacement")?;
-                        let pts = nodes.iter().map(|&n| mesh.nodes()[n]).collect();
-                        for ((_, v), n) in ccx_pair(e, pts, d)?.into_iter().zip(nodes) {
+                    Constraint::Displacement { nodes, values } => {
+                        for (&n, &v) in nodes.iter().zip(values) {
                             deck.displacements.insert(n, v);
                         }
                     }
-                    "displacedPointsConstraint" => {
-                        let pts = ccx_triplets(e, "points")?;
-                        let d = ccx_triplets(e, "displacements")?;
-                        displaced.extend(ccx_pair(e, pts, d)?);
-                    }
-                    "pointwiseForceConstraint" => {
-                        let pts = ccx_triplets(e, "points")?;
-                        let f = ccx_triplets(e, "forces")?;
-                        forces.extend(ccx_pair(e, pts, f)?);
-                    }
-                    "surfacePressure" => {
-                        if ccx_floats(e, "pressure")?.iter().any(|&p| p != 0.0) {
-                            return Err(ccx_err(codes::E562, e, "a non-zero pressure is not supported by the calculix exporter (only the MVR placeholder 0)".into()));
-                        }
-                    }
-                    "mvGeometryConstraint" => {}
-                    other => {
-                        return Err(ccx_err(
-                            codes::E563,
-                            e,
-                            format!("<{other}> is not a constraint the calculix exporter writes"),
-                        ))
+                    Constraint::DisplacedPoints { points, values } => {
+                        displaced.extend(points.iter().copied().zip(values.iter().copied()))
                     }
                 }
             }
+            for l in &g.loads {
+                match &l.value {
+                    Load::PointForces { points, vectors } => {
+                        forces.extend(points.iter().copied().zip(vectors.iter().copied()))
+                    }
+                    Load::NodalForce { nodes, values } => {
+                        for (&n, v) in nodes.iter().zip(values) {
+                            let f = deck.forces.entry(n).or_insert([0.0; 3]);
+                            for k in 0..3 {
+                                f[k] += v[k];
+                            }
+                        }
+                    }
+                    // Pressure 0 is the MVR placeholder and writes nothing; any other pressure is a *DLOAD on the
+                    // face of the tet that owns each facet (a follower load under NLGEOM).
+                    Load::SurfacePressure { facets, pressure } => {
+                        for (&f, &p) in facets.iter().zip(pressure).filter(|(_, &p)| p != 0.0) {
+                            let facet = &mesh.facets()[f];
+                            let tet = mesh.tet(facet.tet);
+                            let local = facet.nodes[..3].iter().map(|n| tet[..4].iter().position(|m| m == n));
+                            let corners: Option<Vec<usize>> = local.collect();
+                            let face = corners.and_then(|c| ccx_face([c[0], c[1], c[2]]));
+                            let Some(face) = face else {
+                                return Err(ccx_unsupported(
+                                    &l.loc,
+                                    &l.tag,
+                                    &format!("facet {f}, not a face of its tet,"),
+                                ));
+                            };
+                            deck.pressures.push((facet.tet, face, p));
+                        }
+                    }
+                }
+            }
+            for c in &g.cables {
+                let cable = &c.value;
+                let node = msml_fem::map_points_to_nodes(&mesh, &[cable.moving])[0].node;
+                let (k, l) = (cable.stiffness, LINEAR_SPRING_REACH);
+                let table = if cable.tension_only {
+                    vec![(0.0, -l), (0.0, 0.0), (k * l, l)]
+                } else {
+                    vec![(-k * l, -l), (k * l, l)]
+                };
+                deck.cables.push(CcxCable { node, anchor: cable.anchor, table });
+            }
         }
-        let (sutures, notes) = crate::solve::suture_nodes(&mesh, &displaced);
+        let (sutures, notes) = msml_mech::mvr::suture_nodes(&mesh, &displaced);
         for n in notes {
             ctx.task.info(&n);
         }
         for (n, d) in sutures {
             deck.displacements.insert(n, d);
         }
-        for pf in crate::solve::chordae_forces(&mesh, &forces, pull) {
-            let mut add = |n: usize, w: f64| {
-                let f = deck.forces.entry(n).or_insert([0.0; 3]);
-                for k in 0..3 {
-                    f[k] += w * pf.force[k];
-                }
-            };
-            match pf.target {
-                msml_fem::PointTarget::Node(n) => add(n, 1.0),
-                msml_fem::PointTarget::Facet { facet, weights } => {
-                    let corners = &mesh.facets()[facet].nodes;
-                    for m in 0..3 {
-                        add(corners[m], weights[m]);
-                    }
-                }
+        let chordae = msml_mech::mvr::chordae_forces(&mesh, &forces, pull);
+        for (n, f) in msml_mech::mvr::nodal_forces(&mesh, &chordae) {
+            let t = deck.forces.entry(n).or_insert([0.0; 3]);
+            for k in 0..3 {
+                t[k] += f[k];
             }
         }
-        let name = format!("{}_{}_ccx.inp", ctx.namebase, obj.id);
+        let stem =
+            if solve { format!("{}_{}", ctx.namebase, obj.id) } else { format!("{}_{}_ccx", ctx.namebase, obj.id) };
+        let name = format!("{stem}.inp");
         let staged = ctx.task.side_file(&name)?;
-        std::fs::write(&staged, deck.to_inp()).map_err(|e| OperatorError::file(&staged, e))?;
+        let text = deck.to_inp();
+        std::fs::write(&staged, &text).map_err(|e| OperatorError::file(&staged, e))?;
         ctx.task.info(&format!(
-            "wrote {name}: {} nodes, {} {} elements, {} constrained nodes, {} loaded nodes (static; run `ccx -i {}`)",
+            "wrote {name}: {} nodes, {} {} elements, {} constrained nodes, {} loaded nodes, {} loaded faces, {} cables ({}; run `ccx -i {stem}`)",
             deck.nodes.len(),
             deck.elements.len(),
             if quadratic { "C3D10" } else { "C3D4" },
             deck.displacements.len(),
             deck.forces.len(),
-            name.trim_end_matches(".inp")
+            deck.pressures.len(),
+            deck.cables.len(),
+            if deck.nlgeom { "static, NLGEOM" } else { "static" },
+        ));
+        if !solve || model.solver.prepare_only() {
+            for o in &obj.outputs {
+                ctx.task.set_output(&o.id, Value::Series(Vec::new()));
+            }
+            return Ok(());
+        }
+        // Solve the deck exactly as written: parse the text back (the reader is the deck's definition).
+        let out_dir = ctx.task.out_dir().join(format!("{stem}_results"));
+        let deck_path = ctx.task.out_dir().join(&name);
+        let deck_err = |d: msml_abaqus::DeckError| {
+            OperatorError::domain(msml_core::Code::lookup(d.code).unwrap_or(codes::E614), d.to_string())
+        };
+        let (parsed, _) = msml_abaqus::parse_deck(&text, &deck_path).map_err(deck_err)?;
+        let task = &ctx.task;
+        let mut log = |m: &str| task.info(m);
+        let cancelled = || task.cancelled();
+        let outcome = msml_abaqus::solve_parsed_deck(&parsed, &deck_path, &stem, &out_dir, &mut log, &cancelled)
+            .map_err(|e| match e {
+                msml_abaqus::SolveDeckError::Deck(d) => deck_err(d),
+                msml_abaqus::SolveDeckError::Solver(m) => OperatorError::domain(codes::E522, m),
+                msml_abaqus::SolveDeckError::Output(m) => OperatorError::domain(codes::E523, m),
+                msml_abaqus::SolveDeckError::Cancelled => OperatorError::Cancelled,
+            })?;
+        ctx.task.info(&format!(
+            "solved {name} in-process: {} increments, {} Newton iterations, {} cutbacks; {} result files",
+            outcome.increments,
+            outcome.iterations,
+            outcome.cutbacks,
+            outcome.files.len()
         ));
         for o in &obj.outputs {
-            ctx.task.set_output(&o.id, Value::Series(Vec::new()));
+            ctx.task.set_output(&o.id, Value::File(outcome.index.clone()));
         }
         Ok(())
     }

@@ -11,8 +11,8 @@
 use std::path::{Path, PathBuf};
 
 use msml_core::exporter::{ExportContext, Exporter, ExporterRegistration, FeatureSet};
-use msml_core::scene::{SceneElement, SceneObject};
 use msml_core::{codes, OperatorError, Value};
+use msml_mech::{Constraint, Contact, Load, Material, MechModel, MechObject};
 
 use crate::bcdata::BcData;
 use crate::scene::Hf3Scene;
@@ -54,136 +54,66 @@ msml_core::inventory::submit! {
         description: "HiFlow3 scene + BC data + .inp mesh; runs the msml elasticity solver in-process",
         features: hiflow3_features,
         make: || Box::new(Hiflow3Exporter),
+        // The MVR chain this tool exists for: `msml run FILE` without `--exporter` writes HiFlow3.
+        default: true,
+        extension_prefix: Some("hf3_"),
     }
 }
 
-fn num(v: &Value, what: &str) -> Result<f64, OperatorError> {
-    match v {
-        Value::Float(x) => Ok(*x),
-        Value::Int(x) => Ok(*x as f64),
-        Value::UInt(x) => Ok(*x as f64),
-        Value::ListF(l) if l.len() == 1 => Ok(l[0]),
-        Value::ListI(l) if l.len() == 1 => Ok(l[0] as f64),
-        other => Err(OperatorError::domain(codes::E530, format!("{what}: expected a number, got {other:?}"))),
-    }
+fn unsupported(item_tag: &str, loc: &msml_mech::Loc, what: &str) -> OperatorError {
+    OperatorError::domain(codes::E535, format!("{loc}: <{item_tag}> is not {what} the HiFlow3 exporter writes"))
 }
 
-fn floats(v: &Value, what: &str) -> Result<Vec<f64>, OperatorError> {
-    match v {
-        Value::ListF(l) => Ok(l.clone()),
-        Value::ListI(l) => Ok(l.iter().map(|&x| x as f64).collect()),
-        Value::Float(x) => Ok(vec![*x]),
-        Value::Int(x) => Ok(vec![*x as f64]),
-        other => Err(OperatorError::domain(codes::E530, format!("{what}: expected a list of numbers, got {other:?}"))),
-    }
-}
-
-fn param<'a>(e: &'a SceneElement<Value>, name: &str) -> Result<&'a Value, OperatorError> {
-    e.params.get(name).ok_or_else(|| {
-        OperatorError::domain(
-            codes::E531,
-            format!("{}:{}:{}: <{}> has no `{name}`", e.span.file.display(), e.span.line, e.span.column, e.tag),
-        )
-    })
-}
-
-fn triplets(v: &[f64], what: &str, e: &SceneElement<Value>) -> Result<Vec<[f64; 3]>, OperatorError> {
-    if v.len() % 3 != 0 {
-        return Err(OperatorError::domain(
-            codes::E532,
-            format!(
-                "{}:{}: <{}> {what}: {} values is not a multiple of 3",
-                e.span.file.display(),
-                e.span.line,
-                e.tag,
-                v.len()
-            ),
-        ));
-    }
-    Ok(v.chunks(3).map(|c| [c[0], c[1], c[2]]).collect())
-}
-
-/// Pair points with vectors: one vector per point, or one vector for all.
-fn pair(
-    points: Vec<[f64; 3]>,
-    vectors: Vec<[f64; 3]>,
-    e: &SceneElement<Value>,
-) -> Result<Vec<([f64; 3], [f64; 3])>, OperatorError> {
-    match vectors.len() {
-        1 => Ok(points.into_iter().map(|p| (p, vectors[0])).collect()),
-        n if n == points.len() => Ok(points.into_iter().zip(vectors).collect()),
-        n => Err(OperatorError::domain(
-            codes::E533,
-            format!(
-                "{}:{}: <{}>: {} points but {n} vectors (give one vector, or one per point)",
-                e.span.file.display(),
-                e.span.line,
-                e.tag,
-                points.len()
-            ),
-        )),
-    }
-}
-
-/// BC data of one step from the constraint elements of the groups for that step.
+/// BC data of one step from the typed constraint groups for that step, in file order.
 fn bc_for_step(
-    obj: &SceneObject<Value>,
+    obj: &MechObject,
     step: &str,
-    node_coords: &dyn Fn(&[i64]) -> Result<Vec<[f64; 3]>, OperatorError>,
-) -> Result<(BcData, Option<Vec<f64>>), OperatorError> {
+    node_coords: &dyn Fn(&[usize]) -> Result<Vec<[f64; 3]>, OperatorError>,
+) -> Result<(BcData, Option<([f64; 3], f64)>), OperatorError> {
     let mut bc = BcData::default();
     let mut geometry = None;
-    for g in obj.constraints.iter().filter(|g| g.for_step == step) {
-        for e in &g.elements {
-            match e.tag.as_str() {
-                "mvGeometryConstraint" => geometry = Some(floats(param(e, "mvGeometry")?, "mvGeometry")?),
-                "displacedPointsConstraint" => {
-                    let p = triplets(&floats(param(e, "points")?, "points")?, "points", e)?;
-                    let d = triplets(&floats(param(e, "displacements")?, "displacements")?, "displacements", e)?;
-                    bc.displaced.extend(pair(p, d, e)?);
+    for g in obj.groups_for(step) {
+        for c in &g.constraints {
+            match &c.value {
+                Constraint::DisplacedPoints { points, values } => {
+                    bc.displaced.extend(points.iter().copied().zip(values.iter().copied()))
                 }
-                "displacementConstraint" => {
-                    let idx: Vec<i64> = floats(param(e, "indices")?, "indices")?.iter().map(|&x| x as i64).collect();
-                    let p = node_coords(&idx)?;
-                    let d = triplets(&floats(param(e, "displacement")?, "displacement")?, "displacement", e)?;
-                    bc.displaced.extend(pair(p, d, e)?);
+                Constraint::Displacement { nodes, values } => {
+                    bc.displaced.extend(node_coords(nodes)?.into_iter().zip(values.iter().copied()))
                 }
-                "fixedConstraint" => {
-                    let idx: Vec<i64> = floats(param(e, "indices")?, "indices")?.iter().map(|&x| x as i64).collect();
-                    bc.fixed.extend(node_coords(&idx)?.into_iter().map(|p| (p, [0.0; 3])));
-                }
-                "pointwiseForceConstraint" => {
-                    let p = triplets(&floats(param(e, "points")?, "points")?, "points", e)?;
-                    let f = triplets(&floats(param(e, "forces")?, "forces")?, "forces", e)?;
-                    bc.forces.extend(pair(p, f, e)?);
+                Constraint::Fixed { nodes } => bc.fixed.extend(node_coords(nodes)?.into_iter().map(|p| (p, [0.0; 3]))),
+            }
+        }
+        for l in &g.loads {
+            match &l.value {
+                Load::PointForces { points, vectors } => {
+                    bc.forces.extend(points.iter().copied().zip(vectors.iter().copied()))
                 }
                 // The MVR pressure acts through the facet materials 17/18/20; a placeholder `surfacePressure`
                 // (pressure 0) carries nothing. A non-zero one cannot be expressed in the HiFlow3 scene.
-                "surfacePressure" => {
-                    let p = floats(param(e, "pressure")?, "pressure")?;
-                    if p.iter().any(|&x| x != 0.0) {
+                Load::SurfacePressure { pressure, .. } => {
+                    if pressure.iter().any(|&x| x != 0.0) {
                         return Err(OperatorError::domain(
                             codes::E534,
                             format!(
                                 "{}:{}: <surfacePressure> with a non-zero pressure is not supported by the HiFlow3 exporter: \
                                  pressure acts on the facet materials (NeumannMaterial*, set them with hf3_NeumannMaterial1Pressure …)",
-                                e.span.file.display(),
-                                e.span.line
+                                l.loc.file.display(),
+                                l.loc.line
                             ),
                         ));
                     }
                 }
-                other => {
-                    return Err(OperatorError::domain(
-                        codes::E535,
-                        format!(
-                            "{}:{}: <{other}> is not a constraint the HiFlow3 exporter writes",
-                            e.span.file.display(),
-                            e.span.line
-                        ),
-                    ))
-                }
+                Load::NodalForce { .. } => return Err(unsupported(&l.tag, &l.loc, "a load")),
             }
+        }
+        for c in &g.contacts {
+            match &c.value {
+                Contact::MvGeometry { center, radius } => geometry = Some((*center, *radius)),
+            }
+        }
+        if let Some(c) = g.cables.first() {
+            return Err(unsupported(&c.tag, &c.loc, "a spring"));
         }
     }
     Ok((bc, geometry))
@@ -196,9 +126,8 @@ fn relative_inside(base: &Path, target: &Path) -> Option<PathBuf> {
 
 impl Exporter for Hiflow3Exporter {
     fn export(&self, ctx: &mut ExportContext<'_>) -> Result<(), OperatorError> {
-        let scene = ctx.scene;
-        let env = ctx.environment;
-        let obj = match scene.objects.as_slice() {
+        let model = MechModel::from_scene(ctx.scene, ctx.environment)?;
+        let obj = match model.objects.as_slice() {
             [o] => o,
             [] => return Err(OperatorError::domain(codes::E536, "the scene has no object to export")),
             _ => {
@@ -208,24 +137,12 @@ impl Exporter for Hiflow3Exporter {
                 ))
             }
         };
-        let step = env
+        let step = model
             .steps
             .first()
             .ok_or_else(|| OperatorError::domain(codes::E537, "the environment has no simulation step"))?;
         let out_dir = ctx.task.out_dir().to_path_buf();
-        let mesh_decl = obj
-            .mesh
-            .as_ref()
-            .ok_or_else(|| OperatorError::domain(codes::E538, format!("object `{}` has no <mesh>", obj.id)))?;
-        let mesh_file = match &mesh_decl.mesh {
-            Value::File(p) => p.clone(),
-            other => {
-                return Err(OperatorError::domain(
-                    codes::E538,
-                    format!("mesh `{}`: expected a mesh file, got {other:?}", mesh_decl.id),
-                ))
-            }
-        };
+        let mesh_file = obj.mesh.file.clone();
         let mut hf = Hf3Scene::default();
         let mut mesh_rel = relative_inside(&out_dir, &mesh_file);
         if mesh_rel.is_none() {
@@ -245,51 +162,25 @@ impl Exporter for Hiflow3Exporter {
         };
         hf.mesh_filename = mesh_rel.to_string_lossy().replace('\\', "/");
 
-        // Material.
-        let region = obj
-            .regions
-            .first()
-            .ok_or_else(|| OperatorError::domain(codes::E539, format!("object `{}` has no material region", obj.id)))?;
-        let mut e_mod = None;
-        let mut nu = None;
-        for e in &region.elements {
-            match e.tag.as_str() {
-                "linearElasticMaterial" => {
-                    e_mod = Some(num(param(e, "youngModulus")?, "youngModulus")?);
-                    nu = Some(num(param(e, "poissonRatio")?, "poissonRatio")?);
-                }
-                "mass" => hf.density = num(param(e, "massDensity")?, "massDensity")?,
-                "materialID" => {}
-                other => {
-                    return Err(OperatorError::domain(
-                        codes::E535,
-                        format!("<{other}> is not a material the HiFlow3 exporter writes"),
-                    ))
-                }
-            }
-        }
-        let (e_mod, nu) = match (e_mod, nu) {
-            (Some(e), Some(n)) => (e, n),
-            _ => {
-                return Err(OperatorError::domain(
-                    codes::E539,
-                    format!("region `{}` has no <linearElasticMaterial>", region.id),
-                ))
-            }
-        };
-        if !(e_mod > 0.0) || !(nu > -1.0 && nu < 0.5) {
+        // Material: the first region's law, which must be the linear one (HiFlow3's elasticity).
+        let region = &obj.regions[0];
+        let Material::LinearElastic { .. } = region.material else {
             return Err(OperatorError::domain(
-                codes::E540,
-                format!("region `{}`: youngModulus {e_mod} must be > 0 and poissonRatio {nu} in (-1, 0.5)", region.id),
+                codes::E539,
+                format!(
+                    "{}: region `{}`: the HiFlow3 exporter writes a <linearElasticMaterial> only",
+                    region.loc, region.id
+                ),
             ));
+        };
+        if let Some(rho) = region.density {
+            hf.density = rho;
         }
-        hf.lambda = e_mod * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
-        hf.mu = e_mod / (2.0 * (1.0 + nu));
+        (hf.lambda, hf.mu) = region.material.lame();
 
         // Environment.
-        let s = &env.solver;
-        let canon = |k, v: &str| msml_core::features::normalise(k, v);
-        hf.solver_name = match canon(msml_core::features::EnumKind::LinearSolver, &s.linear_solver).as_str() {
+        let s = &model.solver;
+        hf.solver_name = match s.linear_solver.as_str() {
             "iterativeCG" => "CG".into(),
             "direct" => "Direct".into(),
             other => {
@@ -299,10 +190,10 @@ impl Exporter for Hiflow3Exporter {
                 ))
             }
         };
-        hf.preconditioner_name = canon(msml_core::features::EnumKind::Preconditioner, &s.preconditioner);
+        hf.preconditioner_name = s.preconditioner.clone();
         hf.platform = s.processing_unit.clone();
-        hf.rayleigh_alpha = s.damping_rayleigh_mass;
-        hf.rayleigh_beta = s.damping_rayleigh_stiffness;
+        hf.rayleigh_alpha = s.rayleigh_mass;
+        hf.rayleigh_beta = s.rayleigh_stiffness;
         hf.delta_t = step.dt;
         hf.max_time_step_its = step.iterations;
         hf.vis_per_x_ts = step.output_every.max(1);
@@ -311,46 +202,32 @@ impl Exporter for Hiflow3Exporter {
         hf.calc_volume_switch = true;
         hf.pressure_start_time = 2.0;
         hf.pressure_end_time = 20.0;
-        hf.chordae_pull_strength = 120.0;
+        hf.chordae_pull_strength = s.chordae_pull_strength;
         hf.output_path_and_prefix = "SimResults/hf3_elastsim_".into();
-        let contact_switch = s.extra.get("hf3_chanceOfContactBoolean").map(|v| v.trim() == "1").unwrap_or(false);
+        let contact_switch = s.extensions.get("hf3_chanceOfContactBoolean").map(|v| v.trim() == "1").unwrap_or(false);
         hf.chance_of_contact = contact_switch;
 
-        // Node coordinates for index-based constraints.
+        // Node coordinates for index-based constraints (the mesh is read only when one needs them).
         let grid = std::cell::OnceCell::new();
-        let node_coords = |idx: &[i64]| -> Result<Vec<[f64; 3]>, OperatorError> {
+        let node_coords = |idx: &[usize]| -> Result<Vec<[f64; 3]>, OperatorError> {
             let g = match grid.get() {
                 Some(g) => g,
                 None => {
                     let g = msml_geom::io::read_grid(&mesh_file).map_err(|e| OperatorError::file(&mesh_file, e))?;
+                    obj.check_ranges(g.points.len(), usize::MAX)?;
                     let _ = grid.set(g);
                     grid.get().expect("just set")
                 }
             };
-            idx.iter()
-                .map(|&i| {
-                    g.points.get(usize::try_from(i).unwrap_or(usize::MAX)).map(|p| [p.x, p.y, p.z]).ok_or_else(|| {
-                        OperatorError::domain(
-                            codes::E542,
-                            format!("node index {i} is out of range (mesh has {} nodes)", g.points.len()),
-                        )
-                    })
-                })
-                .collect()
+            Ok(idx.iter().map(|&i| [g.points[i].x, g.points[i].y, g.points[i].z]).collect())
         };
         let mut first_bc = None;
-        for (k, st) in env.steps.iter().enumerate() {
+        for (k, st) in model.steps.iter().enumerate() {
             let (bc, geometry) = bc_for_step(obj, &st.name, &node_coords)?;
             if k == 0 {
-                if let (true, Some(g)) = (contact_switch, geometry.as_ref()) {
-                    if g.len() != 4 {
-                        return Err(OperatorError::domain(
-                            codes::E543,
-                            format!("mvGeometryConstraint: expected [x, y, z, r], got {} values", g.len()),
-                        ));
-                    }
-                    hf.upper_mv_center_point = Some([g[0], g[1], g[2]]);
-                    hf.av_annulus_ring_radius = Some(g[3]);
+                if let (true, Some((center, radius))) = (contact_switch, geometry) {
+                    hf.upper_mv_center_point = Some(center);
+                    hf.av_annulus_ring_radius = Some(radius);
                 }
                 let name = format!("{}_{}_{}.bc.xml", ctx.namebase, obj.id, st.name);
                 hf.bc_data_filename = name.clone();
@@ -360,7 +237,7 @@ impl Exporter for Hiflow3Exporter {
             let staged = ctx.task.side_file(&name)?;
             std::fs::write(&staged, bc.to_xml()).map_err(|e| OperatorError::file(&staged, e))?;
         }
-        for (k, v) in &s.extra {
+        for (k, v) in &s.extensions {
             if let Some(key) = k.strip_prefix("hf3_") {
                 if key == "chanceOfContactBoolean" {
                     continue;

@@ -31,8 +31,8 @@ use std::time::Instant;
 use msml_core::stream::SeriesWriter;
 use msml_core::{codes, Code, Coded, OperatorError};
 use msml_fem::{
-    Analysis, ContactConfig, FemMesh, LinearSolver, Material, NodeConstraint, PointForce, PointTarget, Preconditioner,
-    PressureLoad, Problem, RampSchedule, RayleighDamping, RunError, RunOptions, TimeProfile,
+    Analysis, ContactConfig, FemMesh, LinearSolver, Material, NodeConstraint, Preconditioner, PressureLoad, Problem,
+    RampSchedule, RayleighDamping, RunError, RunOptions, TimeProfile,
 };
 use msml_geom::io::{read_grid, WriteOptions};
 use msml_geom::series::{SeriesIndex, SeriesMaterial, SeriesStep};
@@ -245,68 +245,7 @@ fn leaflet_ids(mesh: &FemMesh, a: i32, b: i32) -> Vec<i32> {
     id
 }
 
-/// Ring suture points → prescribed displacements on mesh vertices: each point goes to its nearest vertex; several
-/// points on one vertex are averaged (and reported when they differ). Returns (node, displacement) sorted by node,
-/// and human-readable notes.
-pub fn suture_nodes(mesh: &FemMesh, displaced: &[([f64; 3], [f64; 3])]) -> (Vec<(usize, [f64; 3])>, Vec<String>) {
-    let pts: Vec<[f64; 3]> = displaced.iter().map(|d| d.0).collect();
-    let mapped = msml_fem::map_points_to_nodes(mesh, &pts);
-    let mut by_node: std::collections::BTreeMap<usize, Vec<[f64; 3]>> = Default::default();
-    let mut max_snap: f64 = 0.0;
-    for (m, d) in mapped.iter().zip(displaced) {
-        max_snap = max_snap.max(m.distance);
-        by_node.entry(m.node).or_default().push(d.1);
-    }
-    let mut notes = Vec::new();
-    if !displaced.is_empty() {
-        notes.push(format!(
-            "{} ring suture points on {} mesh nodes (largest snap distance {:.3} mm)",
-            displaced.len(),
-            by_node.len(),
-            max_snap
-        ));
-    }
-    let mut out = Vec::with_capacity(by_node.len());
-    for (node, ds) in by_node {
-        let n = ds.len() as f64;
-        let mean = [0, 1, 2].map(|k| ds.iter().map(|d| d[k]).sum::<f64>() / n);
-        let spread = ds
-            .iter()
-            .map(|d| ((d[0] - mean[0]).powi(2) + (d[1] - mean[1]).powi(2) + (d[2] - mean[2]).powi(2)).sqrt())
-            .fold(0.0, f64::max);
-        if spread > 1e-9 {
-            notes.push(format!("warning: {} suture points fall on node {node} with different displacements (spread {spread:.3} mm); using their mean", ds.len()));
-        }
-        out.push((node, mean));
-    }
-    (out, notes)
-}
-
-/// Chordae (pointwise Neumann) forces: `scale × vector` \[mN\] applied at the closest point of the closest
-/// boundary facet (barycentric weights on its corners; the nearest vertex when the mesh has no facets), constant
-/// in time. The `calculix` exporter distributes the same weights as `*CLOAD`s.
-pub fn chordae_forces(mesh: &FemMesh, forces: &[([f64; 3], [f64; 3])], scale: f64) -> Vec<PointForce> {
-    if forces.is_empty() {
-        return Vec::new();
-    }
-    let all: Vec<usize> = (0..mesh.facets().len()).collect();
-    let pts: Vec<[f64; 3]> = forces.iter().map(|f| f.0).collect();
-    let targets = msml_fem::map_points_to_facets(mesh, &all, &pts);
-    targets
-        .into_iter()
-        .zip(forces)
-        .map(|(t, f)| {
-            let target = t
-                .map(|(target, _distance)| target)
-                .unwrap_or_else(|| PointTarget::Node(msml_fem::map_points_to_nodes(mesh, &[f.0])[0].node));
-            PointForce {
-                target,
-                force: [f.1[0] * scale, f.1[1] * scale, f.1[2] * scale],
-                profile: TimeProfile::constant(1.0),
-            }
-        })
-        .collect()
-}
+pub use msml_mech::mvr::{chordae_forces, suture_nodes};
 
 /// Solve `scene` with `bc`; paths in the scene are relative to `scene_dir`.
 pub fn solve(
@@ -410,7 +349,7 @@ pub fn solve(
         // K_eff ≈ 21 K is dominated by the nearly incompressible stiffness (ν = 0.488) and SGS-PCG needs hundreds
         // of iterations per step. `PCG` runs the preconditioned CG literally, warm-started from the last step.
         "CG" => {
-            if scene.preconditioning && Preconditioner::from_hiflow_name(&scene.preconditioner_name).is_none() {
+            if scene.preconditioning && Preconditioner::from_name(&scene.preconditioner_name).is_none() {
                 return Err(SolveError::Unsupported {
                     key: "LinearSolver/PreconditionerName".into(),
                     message: format!("`{}`: use NOPRECOND, JACOBI or SGAUSS_SEIDEL", scene.preconditioner_name),
@@ -426,7 +365,7 @@ pub fn solve(
             let pre = if !scene.preconditioning {
                 Preconditioner::None
             } else {
-                Preconditioner::from_hiflow_name(&scene.preconditioner_name).ok_or_else(|| SolveError::Unsupported {
+                Preconditioner::from_name(&scene.preconditioner_name).ok_or_else(|| SolveError::Unsupported {
                     key: "LinearSolver/PreconditionerName".into(),
                     message: format!("`{}`: use NOPRECOND, JACOBI or SGAUSS_SEIDEL", scene.preconditioner_name),
                 })?

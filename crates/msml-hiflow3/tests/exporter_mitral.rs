@@ -286,7 +286,7 @@ fn invalid_scenes_give_coded_errors() {
     let (dir, mesh) = out_dir_with_mesh();
     let mut scene = pipeline_scene(&mesh, &bc);
     scene.objects[0].regions[0].elements.retain(|e| e.tag != "linearElasticMaterial");
-    assert_eq!(domain_code(export("mitral", &scene, &pipeline_environment(), dir).err().unwrap()), "E539");
+    assert_eq!(domain_code(export("mitral", &scene, &pipeline_environment(), dir).err().unwrap()), "E707");
 
     // 34 points, 33 displacement vectors.
     let (dir, mesh) = out_dir_with_mesh();
@@ -294,7 +294,7 @@ fn invalid_scenes_give_coded_errors() {
     let e = &mut scene.objects[0].constraints[0].elements[1];
     let Some(Value::ListF(d)) = e.params.get_mut("displacements") else { panic!() };
     d.truncate(33 * 3);
-    assert_eq!(domain_code(export("mitral", &scene, &pipeline_environment(), dir).err().unwrap()), "E533");
+    assert_eq!(domain_code(export("mitral", &scene, &pipeline_environment(), dir).err().unwrap()), "E704");
 
     // Components not a multiple of 3.
     let (dir, mesh) = out_dir_with_mesh();
@@ -302,7 +302,7 @@ fn invalid_scenes_give_coded_errors() {
     let e = &mut scene.objects[0].constraints[0].elements[3];
     let Some(Value::ListF(d)) = e.params.get_mut("forces") else { panic!() };
     d.pop();
-    assert_eq!(domain_code(export("mitral", &scene, &pipeline_environment(), dir).err().unwrap()), "E532");
+    assert_eq!(domain_code(export("mitral", &scene, &pipeline_environment(), dir).err().unwrap()), "E703");
 
     // A non-zero surfacePressure cannot be expressed in the HiFlow3 scene.
     let (dir, mesh) = out_dir_with_mesh();
@@ -316,7 +316,7 @@ fn invalid_scenes_give_coded_errors() {
     let (dir, mesh) = out_dir_with_mesh();
     let mut scene = pipeline_scene(&mesh, &bc);
     scene.objects[0].regions[0].elements[1].params.insert("poissonRatio".into(), Value::Float(0.5));
-    assert_eq!(domain_code(export("mitral", &scene, &pipeline_environment(), dir).err().unwrap()), "E540");
+    assert_eq!(domain_code(export("mitral", &scene, &pipeline_environment(), dir).err().unwrap()), "E706");
 
     // A linear solver the exporter does not offer.
     let (dir, mesh) = out_dir_with_mesh();

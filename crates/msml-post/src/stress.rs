@@ -24,7 +24,8 @@ pub struct Lame {
 impl Lame {
     /// From Young's modulus E \[kPa\] and Poisson's ratio ν: λ = Eν/((1+ν)(1−2ν)), μ = E/(2(1+ν)).
     pub fn from_young_poisson(e: f64, nu: f64) -> Lame {
-        Lame { lambda: e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)), mu: e / (2.0 * (1.0 + nu)) }
+        let m = msml_fem::Material::from_young_poisson(e, nu, 0.0);
+        Lame { lambda: m.lambda, mu: m.mu }
     }
     /// σ = λ tr(ε) I + 2μ ε.
     pub fn stress(&self, strain: &Matrix3<f64>) -> Matrix3<f64> {

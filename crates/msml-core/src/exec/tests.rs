@@ -124,6 +124,8 @@ inventory::submit! {
         description: "test exporter",
         features: FeatureSet::default,
         make: || Box::new(TestExporter),
+        default: false,
+        extension_prefix: None,
     }
 }
 
