@@ -1,7 +1,8 @@
 //! Large-deformation (total Lagrangian) solid mechanics: hyperelastic materials per element region, P1/P2
 //! tets with a mean-dilatation (P2/P0) treatment of near-incompressibility, follower pressure, dead point
-//! loads, tension-only cables, frictionless deformed-configuration contact (augmented Lagrangian), Newton–Raphson with line search and adaptive increments organised in
-//! Abaqus-like steps, displacement control past limit points, and implicit dynamics (Newmark).
+//! loads, tension-only cables, frictionless contact on the deformed configuration (augmented Lagrangian,
+//! [`contact`]), Newton–Raphson with line search and adaptive increments organised in Abaqus-like steps,
+//! displacement control past limit points, and implicit dynamics (Newmark).
 //!
 //! # Units
 //! mm, s, kPa, mN (kPa·mm² = mN), density kg/mm³: ρ·a·V is in kg·mm/s² = 1e-3 N = 1 mN, consistent.
