@@ -672,10 +672,10 @@ mod tests {
             let p = vp.to_pixel(Vector3::new(x, y, 0.0));
             c.pixels[p[1] as usize * w + p[0] as usize]
         };
-        assert_eq!(at(0.0, 0.0), ORIFICE, "the slit between the leaflets");
+        assert_eq!(at(3.0, 0.0), ORIFICE, "the slit between the leaflets (off the dashed A2P2 line at x = 0)");
         assert_eq!(at(-8.0, 0.5), ORIFICE);
-        let ant = at(0.0, 6.0);
-        let post = at(0.0, -6.0);
+        let ant = at(3.0, 6.0);
+        let post = at(3.0, -6.0);
         assert!(ant[2] > ant[1] && ant[2] > ant[0] && ant != BG, "anterior {ant:?}");
         assert!(post[1] > post[0] && post[1] > post[2] && post != BG, "posterior {post:?}");
         // The red area is the slit inside the circle: 2 ∫ √(144 − y²) dy over |y| < 2 ≈ 95.4 mm², in pixels.
