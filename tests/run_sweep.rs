@@ -55,6 +55,16 @@ fn a_sweep_runs_each_scenario_and_shares_the_cache() {
     assert_eq!(scenarios.len(), 3);
     assert_eq!(scenarios[2]["sets"]["rightFactor"], "5");
     assert_eq!((scenarios[2]["ran"].as_u64(), scenarios[2]["cached"].as_u64()), (Some(2), Some(3)));
+    assert_eq!(summary["schema_version"], 1);
+    // Every scenario (2..N run side by side included) logs its tasks to its own msml.log, and the sweep's
+    // OUT/msml.log holds them all, one header per scenario.
+    let sweep_log = std::fs::read_to_string(sw.join("msml.log")).unwrap();
+    for (i, d) in dirs.iter().enumerate() {
+        let own = std::fs::read_to_string(sw.join(d).join("msml.log")).unwrap();
+        assert!(own.contains("report") && own.contains("tasks:"), "{d}: {own}");
+        assert!(sweep_log.contains(&format!("== scenario {i} {d}\n")), "{sweep_log}");
+        assert!(sweep_log.contains(&own), "{d}'s log not in the sweep log");
+    }
 
     // The whole sweep again: nothing runs.
     let o = Command::new(env!("CARGO_BIN_EXE_msml"))
