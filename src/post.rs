@@ -1,5 +1,5 @@
 //! `msml post DIR [--lambda L --mu M] [--format vtkhdf|pvd] [--float32] [-o OUT]`: von Mises post-processing of a folder of existing results
-//! (HiFlow3 `.vtu`/`.pvtu` names), outside any workflow. The work is `msml_post::standalone::post_folder`.
+//! (HiFlow3 `.vtu`/`.pvtu` names, or the solver's `.vtkhdf` series), outside any workflow. The work is `msml_post::standalone::post_folder`.
 
 use std::path::PathBuf;
 
@@ -8,7 +8,8 @@ use msml_post::stress::Lame;
 /// Arguments of `msml post`.
 #[derive(Debug, clap::Args)]
 pub struct PostArgs {
-    /// Folder with the result files (`.pvtu`, else `.vtu`; `_deformedSolution` files are skipped).
+    /// Folder with the result files (`.pvtu`, else `.vtu`, else a `.vtkhdf` series; `_deformedSolution` files are
+    /// skipped), or a `.vtkhdf` series file.
     pub dir: PathBuf,
     /// Lamé λ [kPa] (with --mu; default: the material in the folder's `.series.json` sidecar).
     #[arg(long, value_name = "KPA", requires = "mu")]
@@ -22,7 +23,13 @@ pub struct PostArgs {
     /// Store the fields as Float32 (VTKHDF only).
     #[arg(long)]
     pub float32: bool,
-    /// Output folder (default `DIR/post`).
+    /// Compress the fields (HDF5 shuffle + deflate; VTKHDF only): 10–20 % smaller, slower to write.
+    #[arg(long)]
+    pub compress: bool,
+    /// Write point arrays only, no cell arrays (the element stresses; VTKHDF only).
+    #[arg(long)]
+    pub point_only: bool,
+    /// Output folder (default `DIR/post`; for a file, `post` beside it).
     #[arg(short = 'o', long = "out", value_name = "OUT")]
     pub out: Option<PathBuf>,
 }
@@ -37,10 +44,19 @@ pub fn main(args: PostArgs) -> i32 {
         }
         _ => None,
     };
-    let out = args.out.clone().unwrap_or_else(|| args.dir.join("post"));
+    let folder = if args.dir.is_file() {
+        args.dir.parent().map(|p| p.to_path_buf()).unwrap_or_default()
+    } else {
+        args.dir.clone()
+    };
+    let out = args.out.clone().unwrap_or_else(|| folder.join("post"));
     let format = match args.format.as_str() {
         "pvd" => msml_post::standalone::SeriesFormat::Pvd,
-        _ => msml_post::standalone::SeriesFormat::VtkHdf { float32: args.float32 },
+        _ => msml_post::standalone::SeriesFormat::VtkHdf {
+            float32: args.float32,
+            compress: args.compress,
+            point_only: args.point_only,
+        },
     };
     match msml_post::standalone::post_folder(&args.dir, &out, lame, format) {
         Ok(r) => {

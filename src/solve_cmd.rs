@@ -6,8 +6,10 @@
 //!
 //! Scenes: run the msml elasticity solver on a HiFlow3 scene file (as written by the `hiflow3`
 //! exporter, e.g. after `numParallelProcessesOnCPU="0"`), with its `.inp` mesh and BC data resolved against the
-//! scene's folder. Results go to `OutputPathAndPrefix` (default `SimResults/hf3_elastsim_`): one `.vtu` per
-//! `VisPerXTs` steps and a `.pvd` index with a `.series.json` sidecar (contact area, largest displacement).
+//! scene's folder. Results go to `OutputPathAndPrefix` (default `SimResults/hf3_elastsim_`): by default one
+//! `<prefix>_solution.vtkhdf` series (the mesh once, the displacement every `VisPerXTs` steps), with
+//! `--format pvd` one `.vtu` per `VisPerXTs` steps and a `.pvd` index; both with a `.series.json` sidecar
+//! (material, contact area, largest displacement).
 //!
 //! Exit codes: 0 ok, 1 invalid input (scene, BC data, mesh or an unsupported setting; the message names
 //! `file:line:column` where the file has positions), 2 the solve failed (non-convergence, NaN, output error),
@@ -19,7 +21,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-use msml_hiflow3::solve::{solve_scene_file, SolveHooks};
+use msml_hiflow3::solve::{solve_scene_file_as, ResultFormat, SolveHooks};
 
 /// Arguments of `msml solve`.
 #[derive(Debug, clap::Args)]
@@ -33,6 +35,13 @@ pub struct SolveArgs {
     /// Print only errors and the final summary (no progress, no notes).
     #[arg(short, long)]
     pub quiet: bool,
+    /// Result series of a scene: `vtkhdf` (one `<prefix>_solution.vtkhdf`, the mesh once, the displacement per
+    /// step) or `pvd` (a `.vtu` per output step with the mesh and `u0,u1,u2`, and the `.pvd` index).
+    #[arg(long, value_name = "FORMAT", default_value = "vtkhdf", value_parser = ["vtkhdf", "pvd"])]
+    pub format: String,
+    /// Store the displacement as Float32 (`--format vtkhdf` only).
+    #[arg(long)]
+    pub float32: bool,
 }
 
 /// Where progress and notes go: an indicatif bar on a terminal, plain lines otherwise.
@@ -163,9 +172,14 @@ pub fn main(args: SolveArgs) -> i32 {
     let mut progress = |done: usize, total: usize| sink.progress(done, total, quiet);
     let mut log = |m: &str| sink.line(m, quiet);
     let cancelled = || cancel.load(Ordering::SeqCst);
-    let result = solve_scene_file(
+    let format = match args.format.as_str() {
+        "pvd" => ResultFormat::Pvd,
+        _ => ResultFormat::VtkHdf { float32: args.float32 },
+    };
+    let result = solve_scene_file_as(
         &args.scene,
         &mut SolveHooks { progress: &mut progress, log: &mut log, cancelled: &cancelled },
+        format,
     );
     sink.finish();
     match result {

@@ -17,24 +17,35 @@ pub fn check_solved_series(scene: &Path, bcdata: &msml_hiflow3::bcdata::BcData) 
     assert!(side.steps.iter().enumerate().all(|(i, s)| s.step as usize == 5 * i), "steps 0, 5, …, 400");
     let file = |s: &msml_geom::series::SeriesStep| pvd.parent().unwrap().join(&s.file);
     assert!(side.steps.iter().all(|s| file(s).exists()));
-    let g0 = msml_geom::io::read_grid(&file(&side.steps[0])).unwrap();
+    // `msml solve` writes one VTKHDF series (the mesh once, `displacement` per step), the workflow's solver a
+    // `.vtu` per step (`u0,u1,u2`): read either.
+    let hdf = side.steps[0]
+        .file
+        .ends_with(".vtkhdf")
+        .then(|| msml_geom::io::vtkhdf::read_vtkhdf_series(&file(&side.steps[0])).unwrap());
+    let grid = |k: usize| match &hdf {
+        Some(h) => h.step(k).unwrap(),
+        None => msml_geom::io::read_grid(&file(&side.steps[k])).unwrap(),
+    };
+    if let Some(h) = &hdf {
+        assert_eq!(h.times, side.steps.iter().map(|s| s.time).collect::<Vec<_>>(), "series and sidecar times");
+    }
+    let g0 = grid(0);
     let fem = msml_hiflow3::solve::fem_mesh(&g0, "first result file").unwrap();
     let (sutures, _) = msml_hiflow3::solve::suture_nodes(&fem, &bcdata.displaced);
     assert!(!sutures.is_empty());
     // Sutures at t = 0.5, 1, 10, 20 s; every value finite in those files.
-    for s in side.steps.iter().filter(|s| [10, 20, 200, 400].contains(&s.step)) {
-        let g = msml_geom::io::read_grid(&file(s)).unwrap();
-        let u = ["u0", "u1", "u2"].map(|k| g.point_data.get(k).unwrap());
+    for (k, s) in side.steps.iter().enumerate().filter(|(_, s)| [10, 20, 200, 400].contains(&s.step)) {
+        let g = grid(k);
+        let u = msml_post::process::displacement_of(&g).expect("a displacement per step");
         let ramp = s.time.min(1.0);
         for &(n, d) in &sutures {
             for k in 0..3 {
-                let got = u[k].values.get_f64(n);
+                let got = u[n][k];
                 assert!((got - ramp * d[k]).abs() < 1e-9, "t = {} node {n}: {got} vs {}", s.time, ramp * d[k]);
             }
         }
-        for k in 0..3 {
-            assert!((0..g.points.len()).all(|i| u[k].values.get_f64(i).is_finite()), "t = {}", s.time);
-        }
+        assert!(u.iter().all(|v| v.iter().all(|c| c.is_finite())), "t = {}", s.time);
     }
     for s in &side.steps[1..] {
         let umax = s.max_displacement_mm.unwrap();
