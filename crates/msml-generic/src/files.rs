@@ -36,23 +36,18 @@ operator_params! {
 }
 
 /// The destination of a copy, relative to the output folder: a plain relative path without `..`, or an absolute
-/// path that lies inside the output folder (the checker resolves relative input paths against the MSML file's
-/// folder, so a bare name arrives as an absolute path there and is taken by its file name).
-fn destination(out_dir: &Path, given: &Path, base: Option<&Path>) -> Result<std::path::PathBuf, OperatorError> {
+/// path inside the output folder.
+fn destination(out_dir: &Path, given: &Path) -> Result<std::path::PathBuf, OperatorError> {
     let refuse = || {
         OperatorError::domain(
             codes::E955,
             format!("`filename_out` = `{}` is outside the output folder `{}`", given.display(), out_dir.display()),
         )
     };
-    let rel = if let Ok(r) = given.strip_prefix(out_dir) {
-        r.to_path_buf()
-    } else if let Some(r) = base.and_then(|b| given.strip_prefix(b).ok()) {
-        r.to_path_buf()
-    } else if given.is_relative() {
-        given.to_path_buf()
-    } else {
-        return Err(refuse());
+    let rel = match given.strip_prefix(out_dir) {
+        Ok(r) => r.to_path_buf(),
+        Err(_) if given.is_relative() => given.to_path_buf(),
+        Err(_) => return Err(refuse()),
     };
     if rel.as_os_str().is_empty() || rel.components().any(|c| !matches!(c, Component::Normal(_))) {
         return Err(refuse());
@@ -74,9 +69,8 @@ impl Operator for CopyFile {
             ));
         }
         let src = ctx.input_path("filename_in")?.to_path_buf();
-        let given = ctx.input_path("filename_out")?.to_path_buf();
-        let base = src.parent().map(Path::to_path_buf);
-        let rel = destination(ctx.out_dir(), &given, base.as_deref())?;
+        let given = std::path::PathBuf::from(ctx.input_str("filename_out")?.trim());
+        let rel = destination(ctx.out_dir(), &given)?;
         let name = rel.to_string_lossy().into_owned();
         let staged = ctx.side_file(&name)?;
         if let Some(d) = staged.parent() {
@@ -129,18 +123,20 @@ mod tests {
             run_op(
                 &CopyFile,
                 &out,
-                &[("filename_in", Value::File(src.clone())), ("filename_out", Value::File(dest))],
+                &[("filename_in", Value::File(src.clone())), ("filename_out", Value::Str(dest.display().to_string()))],
                 &[],
                 &[],
             )
         };
-        ok(d.path().join("copies/b.vtk")).unwrap();
+        ok("copies/b.vtk".into()).unwrap();
         assert_eq!(std::fs::read(out.join("copies/b.vtk")).unwrap(), std::fs::read(&src).unwrap());
         ok(out.join("c.vtk")).unwrap();
         assert!(out.join("c.vtk").is_file());
         let e = ok("/etc/passwd.vtk".into()).unwrap_err().to_string();
         assert!(e.starts_with("E955"), "{e}");
-        let e = ok(d.path().join("../x.vtk")).unwrap_err().to_string();
+        let e = ok("../x.vtk".into()).unwrap_err().to_string();
+        assert!(e.starts_with("E955"), "{e}");
+        let e = ok(d.path().join("elsewhere.vtk")).unwrap_err().to_string();
         assert!(e.starts_with("E955"), "{e}");
     }
 }
