@@ -51,6 +51,22 @@ pub fn element_state(
     volume: VolumeTreatment,
     want_tangent: bool,
 ) -> Option<ElementState> {
+    if order == ElementOrder::P1 && x.len() == 4 && !law.is_linear() {
+        return p1_state(x, u, law, fibre, want_tangent);
+    }
+    general_state(x, u, order, law, fibre, volume, want_tangent)
+}
+
+/// Any order and law, quadrature-point loop on heap vectors.
+fn general_state(
+    x: &[[f64; 3]],
+    u: &[[f64; 3]],
+    order: ElementOrder,
+    law: &NlMaterial,
+    fibre: [f64; 3],
+    volume: VolumeTreatment,
+    want_tangent: bool,
+) -> Option<ElementState> {
     let nen = x.len();
     let m = 3 * nen;
     let rule = tet4_rule();
@@ -210,6 +226,120 @@ pub fn element_state(
     Some(out)
 }
 
+/// The P1 (one-point, constant-gradient) tet on fixed-size arrays: the hot path of the large P1 meshes (no
+/// heap work besides the two result vectors). Same formulas as the general path (f_b = V F S G_b; K from
+/// Bᵀ ℂ B and the geometric term); the mean dilatation is the standard element on P1.
+fn p1_state(x: &[[f64; 3]], u: &[[f64; 3]], law: &NlMaterial, fibre: [f64; 3], want: bool) -> Option<ElementState> {
+    // Reference Jacobian J_ab = ∂x_a/∂ξ_b = x_{b+1,a} − x_{0,a}; ∇N_0 = −Σ rows of J⁻¹, ∇N_{b+1} = row b of J⁻¹.
+    let mut jac = [[0.0; 3]; 3];
+    for a in 0..3 {
+        for b in 0..3 {
+            jac[a][b] = x[b + 1][a] - x[0][a];
+        }
+    }
+    let det_x = det3(&jac);
+    let inv = inv3(&jac);
+    let mut g = [[0.0; 3]; 4];
+    for k in 0..3 {
+        g[1][k] = inv[0][k];
+        g[2][k] = inv[1][k];
+        g[3][k] = inv[2][k];
+        g[0][k] = -(inv[0][k] + inv[1][k] + inv[2][k]);
+    }
+    let w = det_x / 6.0;
+    let mut f = [[0.0; 3]; 3];
+    for i in 0..3 {
+        f[i][i] = 1.0;
+        for (ua, ga) in u.iter().zip(&g) {
+            for jj in 0..3 {
+                f[i][jj] += ua[i] * ga[jj];
+            }
+        }
+    }
+    let det = det3(&f);
+    if !(det > 0.0) {
+        return None;
+    }
+    let mut c = [0.0; 6];
+    for (vi, &[i, j]) in VOIGT_PAIRS.iter().enumerate() {
+        c[vi] = f[0][i] * f[0][j] + f[1][i] * f[1][j] + f[2][i] * f[2][j];
+    }
+    let r = law.response(&c, fibre);
+    let s3 = |i: usize, j: usize| r.stress[VOIGT[i][j]];
+    // P = F S; f_b = w P G_b.
+    let mut pk = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for jj in 0..3 {
+            pk[i][jj] = f[i][0] * s3(0, jj) + f[i][1] * s3(1, jj) + f[i][2] * s3(2, jj);
+        }
+    }
+    let mut force = vec![0.0; 12];
+    for (b, gb) in g.iter().enumerate() {
+        for k in 0..3 {
+            force[3 * b + k] = w * (pk[k][0] * gb[0] + pk[k][1] * gb[1] + pk[k][2] * gb[2]);
+        }
+    }
+    // Cauchy σ = P Fᵀ / J.
+    let mut cauchy = [0.0; 6];
+    for (vi, &[i, j]) in VOIGT_PAIRS.iter().enumerate() {
+        cauchy[vi] = (pk[i][0] * f[j][0] + pk[i][1] * f[j][1] + pk[i][2] * f[j][2]) / det;
+    }
+    let mut tangent = Vec::new();
+    if want {
+        let mut bmat = [[0.0; 12]; 6];
+        for (b, gb) in g.iter().enumerate() {
+            for k in 0..3 {
+                let col = 3 * b + k;
+                for (vi, &[i, j]) in VOIGT_PAIRS.iter().enumerate() {
+                    bmat[vi][col] = if i == j { f[k][i] * gb[i] } else { f[k][i] * gb[j] + f[k][j] * gb[i] };
+                }
+            }
+        }
+        let mut db = [[0.0; 12]; 6];
+        for vi in 0..6 {
+            let t = &r.tangent[vi];
+            for col in 0..12 {
+                db[vi][col] = w
+                    * (t[0] * bmat[0][col]
+                        + t[1] * bmat[1][col]
+                        + t[2] * bmat[2][col]
+                        + t[3] * bmat[3][col]
+                        + t[4] * bmat[4][col]
+                        + t[5] * bmat[5][col]);
+            }
+        }
+        let mut k = [0.0; 144];
+        for row in 0..12 {
+            for col in row..12 {
+                let mut sum = 0.0;
+                for vi in 0..6 {
+                    sum += bmat[vi][row] * db[vi][col];
+                }
+                k[row * 12 + col] = sum;
+            }
+        }
+        // Geometric: w (G_a · S G_b) δ_ik.
+        for a in 0..4 {
+            for b in a..4 {
+                let mut sum = 0.0;
+                for i in 0..3 {
+                    sum += g[a][i] * (s3(i, 0) * g[b][0] + s3(i, 1) * g[b][1] + s3(i, 2) * g[b][2]);
+                }
+                for i in 0..3 {
+                    k[(3 * a + i) * 12 + 3 * b + i] += w * sum;
+                }
+            }
+        }
+        for row in 0..12 {
+            for col in 0..row {
+                k[row * 12 + col] = k[col * 12 + row];
+            }
+        }
+        tangent = k.to_vec();
+    }
+    Some(ElementState { energy: r.energy * w, force, tangent, cauchy, min_j: det })
+}
+
 fn linear_state(
     pts: &[(Vec<f64>, Vec<[f64; 3]>, f64)],
     u: &[[f64; 3]],
@@ -282,4 +412,42 @@ pub(crate) fn inv3(f: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
             (f[0][0] * f[1][1] - f[0][1] * f[1][0]) * id,
         ],
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fixed-size P1 kernel gives the general quadrature loop's force, tangent, stress and energy (to
+    /// rounding) for every nonlinear law, and refuses the same inverted element.
+    #[test]
+    fn p1_kernel_matches_general_path() {
+        let x = [[0.1, 0.0, -0.2], [1.2, 0.1, 0.0], [0.2, 0.9, 0.1], [0.0, 0.3, 1.1]];
+        let u = [[0.01, -0.03, 0.02], [0.12, 0.05, -0.04], [-0.06, 0.09, 0.03], [0.04, -0.02, 0.15]];
+        let fibre = [0.6, 0.8, 0.0];
+        let laws = [
+            NlMaterial::NeoHooke { c10: 50.0, d1: 0.002 },
+            NlMaterial::StVenantKirchhoff { lambda: 300.0, mu: 80.0 },
+            NlMaterial::Goh { c10: 40.0, d1: 0.01, k1: 900.0, k2: 3.0, kappa: 0.1 },
+            NlMaterial::Guccione { c: 2.0, bf: 8.0, bt: 2.0, bfs: 4.0, d1: 0.01 },
+        ];
+        for law in &laws {
+            let a = p1_state(&x, &u, law, fibre, true).unwrap();
+            let b = general_state(&x, &u, ElementOrder::P1, law, fibre, VolumeTreatment::Standard, true).unwrap();
+            let close = |p: &[f64], q: &[f64]| {
+                let s = q.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                p.iter().zip(q).all(|(x, y)| (x - y).abs() <= 1e-12 * s)
+            };
+            assert!(close(&a.force, &b.force), "{law:?}: force {:?} vs {:?}", a.force, b.force);
+            assert!(close(&a.tangent, &b.tangent), "{law:?}: tangent");
+            assert!(close(&a.cauchy, &b.cauchy), "{law:?}: stress {:?} vs {:?}", a.cauchy, b.cauchy);
+            assert!((a.energy - b.energy).abs() <= 1e-12 * b.energy.abs(), "{law:?}: energy");
+            assert!((a.min_j - b.min_j).abs() <= 1e-14, "{law:?}: J");
+            let inverted = [[0.0; 3], [0.0; 3], [0.0; 3], [0.0, 0.0, -2.5]];
+            assert!(p1_state(&x, &inverted, law, fibre, false).is_none());
+            assert!(
+                general_state(&x, &inverted, ElementOrder::P1, law, fibre, VolumeTreatment::Standard, false).is_none()
+            );
+        }
+    }
 }

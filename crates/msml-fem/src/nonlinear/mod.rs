@@ -219,6 +219,14 @@ pub enum TangentUpdate {
     Full,
     /// Refactorise at the first iteration of each increment only (modified Newton), then reuse the factor.
     PerIncrement,
+    /// Assemble the exact (unsymmetric) tangent every iteration and solve it by GMRES, right-preconditioned
+    /// with a Cholesky factor of the symmetric part of an earlier tangent; refactorise when a solve needed more
+    /// than `refactor_after` GMRES iterations (or failed). Newton keeps its quadratic convergence at a fraction
+    /// of the factorisations (docs/benchmarks.md, "nonlinear Newton").
+    Krylov {
+        /// GMRES iterations of one solve above which the next iteration refactorises.
+        refactor_after: usize,
+    },
 }
 
 /// Solver controls.
@@ -239,14 +247,20 @@ pub struct NlOptions {
     pub easy_iterations: usize,
     /// Cut the increment by this factor when an attempt fails.
     pub cut_factor: f64,
-    /// Tangent reuse strategy.
+    /// Tangent reuse strategy (default `Full`). `Krylov { refactor_after: 20 }` needs 2 factorisations instead of
+    /// 24–28 on the follower-pressure cantilever at the same Newton iterations and answer (≈ 3× less CPU,
+    /// docs/benchmarks.md "nonlinear Newton"), but is not the default: on nearly incompressible blocks
+    /// (K/μ ≈ 1e7, tests/nl_homogeneous.rs N1) the residual-based forcing term leaves errors in the soft modes
+    /// and Newton stalls near 1e-8.
     pub tangent: TangentUpdate,
     /// `true`: symmetrised follower-pressure stiffness, sparse Cholesky (LDLᵀ if indefinite); `false` (default):
     /// the full unsymmetric load stiffness with sparse LU when a follower pressure is present (Cholesky otherwise).
     /// Measured on the follower-pressure cantilever (docs/benchmarks.md): 25 Newton iterations against 59, 15.8 s
     /// against 27.7 s at 9.7k dofs, same answer; LU needs ≈ 2× the memory.
     pub symmetric_pressure_stiffness: bool,
-    /// Start each static increment from the linear extrapolation of the previous one (Abaqus' default).
+    /// Start each static increment from the linear extrapolation of the previous one (Abaqus' default; off by
+    /// default here): 24 instead of 28 Newton iterations on the follower-pressure cantilever; prescribed dofs
+    /// start at their new values.
     pub extrapolate: bool,
 }
 
@@ -319,4 +333,6 @@ pub struct NlSummary {
     pub assembly_seconds: f64,
     /// Seconds in factorisation and triangular solves.
     pub solve_seconds: f64,
+    /// GMRES iterations (`TangentUpdate::Krylov`).
+    pub krylov_iterations: usize,
 }

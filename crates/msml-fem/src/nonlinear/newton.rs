@@ -431,8 +431,11 @@ where
                         (Some((du, dtp)), None) if options.extrapolate => {
                             let r = dt / dtp;
                             let mut g: Vec<f64> = u.iter().zip(du).map(|(a, b)| a + r * b).collect();
-                            for &d in &model.constrained {
-                                g[d] = u[d];
+                            // Prescribed dofs at their new values: the guess is then a consistent state (the
+                            // free dofs extrapolated, the boundary where it belongs) and the first iteration
+                            // has no prescribed increment left to linearise.
+                            for (&d, &v) in model.constrained.iter().zip(&presc) {
+                                g[d] = v;
                             }
                             Some(g)
                         }
@@ -566,7 +569,7 @@ fn newton_increment(
     // Prescribed increments, applied through the linearised system in the first iteration.
     let mut du_c = vec![0.0; n];
     for (d, &v) in model.constrained.iter().zip(presc) {
-        du_c[*d] = v - u0[*d];
+        du_c[*d] = v - u[*d];
     }
     let mut residuals = Vec::new();
     let free = model.sys.free.clone();
@@ -577,15 +580,24 @@ fn newton_increment(
         let c1 = d.alpha_m * d.gamma / (d.beta * dt);
         (d, dt, c0, c1)
     });
+    // Residual-only evaluation at the current `u` left by the line search: the convergence test uses it, and
+    // the tangent is assembled only if the iteration goes on (saves one tangent assembly per increment).
+    let mut pending: Option<Evaluation> = None;
+    let evaluate_at = |model: &Model, u: &[f64], lambda: f64, want_k: bool| -> Option<Evaluation> {
+        let mut ev = model.evaluate(u, &loads_at(lambda), want_k, o.symmetric_pressure_stiffness)?;
+        if let Some((d, dt, c0, c1)) = mass_terms {
+            add_inertia(model, &mut ev, u, u0, kin, d, dt, c0, c1, want_k);
+        }
+        Some(ev)
+    };
     for it in 0..=o.max_iterations {
         let t0 = Instant::now();
-        let want_k = first || o.tangent == TangentUpdate::Full || !factored;
-        let mut ev = model
-            .evaluate(&u, &loads_at(lambda), want_k, o.symmetric_pressure_stiffness)
-            .ok_or_else(|| format!("inverted element or non-finite force at iteration {it}"))?;
-        if let Some((d, dt, c0, c1)) = mass_terms {
-            add_inertia(model, &mut ev, &u, u0, kin, d, dt, c0, c1, want_k);
-        }
+        let want_k = first || o.tangent != TangentUpdate::PerIncrement || !factored;
+        let mut ev = match pending.take() {
+            Some(e) => e,
+            None => evaluate_at(model, &u, lambda, want_k)
+                .ok_or_else(|| format!("inverted element or non-finite force at iteration {it}"))?,
+        };
         summary.assembly_seconds += t0.elapsed().as_secs_f64();
         let rnorm = norm(&free.iter().map(|&d| ev.residual[d]).collect::<Vec<_>>());
         residuals.push(rnorm);
@@ -603,16 +615,41 @@ fn newton_increment(
         if it >= 3 && residuals[it] > 1e3 * residuals[1].max(residuals[0]) {
             return Err(format!("diverging (residual {rnorm:e})"));
         }
+        if want_k && ev.tangent.is_empty() {
+            // The residual came from the line search: assemble the tangent (the residual is recomputed
+            // identically).
+            let t0 = Instant::now();
+            ev = evaluate_at(model, &u, lambda, true)
+                .ok_or_else(|| format!("inverted element or non-finite force at iteration {it}"))?;
+            summary.assembly_seconds += t0.elapsed().as_secs_f64();
+        }
         let t1 = Instant::now();
+        let mut fresh = false;
         if want_k {
             model.sys.load(&ev.tangent);
             // The tangent is unsymmetric only through a follower pressure's full load stiffness.
             let lu = !o.symmetric_pressure_stiffness && model.p.pressures.iter().any(|ps| ps.follower);
-            if lu { model.sys.factor_lu() } else { model.sys.factor() }
+            let krylov = matches!(o.tangent, TangentUpdate::Krylov { .. });
+            if !krylov || model.sys.refactor_due || !model.sys.has_symmetric_factor() {
+                if krylov {
+                    model.sys.factor_symmetric_part()
+                } else if lu {
+                    model.sys.factor_lu()
+                } else {
+                    model.sys.factor()
+                }
                 .map_err(|e| format!("factorisation failed: {e}"))?;
-            summary.factorisations += 1;
+                summary.factorisations += 1;
+                fresh = true;
+            }
             factored = true;
         }
+        // Forcing term of the inexact (Krylov) solves: linear residual ≤ η‖rhs‖ with η = min(1e-3, ‖R‖/F), so the
+        // next nonlinear residual is O(‖R‖²) as for an exact Newton step (Eisenstat & Walker 1996); no need to
+        // solve below a hundredth of the convergence tolerance.
+        let force = ev.scale.max(model.force_scale);
+        let eta = if force > 0.0 { (1e-2 * rnorm / force).min(1e-4) } else { 1e-4 };
+        let floor = 1e-2 * o.residual_tolerance * force;
         // rhs = −R_f − K_fc Δu_c (first iteration only).
         let mut rhs: Vec<f64> = free.iter().map(|&d| -ev.residual[d]).collect();
         if first && du_c.iter().any(|&x| x != 0.0) {
@@ -624,7 +661,8 @@ fn newton_increment(
                 rhs[i] -= kd[d];
             }
         }
-        model.sys.solve(&mut rhs);
+        let tol = (eta * norm(&rhs)).max(floor);
+        linear_solve(model, &mut rhs, tol, o, fresh, summary)?;
         // The prescribed increment enters with the first correction only.
         let mut du = if first { du_c.clone() } else { vec![0.0; n] };
         for (i, &d) in free.iter().enumerate() {
@@ -636,7 +674,8 @@ fn newton_increment(
             // The external force is linear in the load values, so q is the force of the load change itself.
             let q_full = model.external(&u, dl, None, true);
             let mut qb: Vec<f64> = free.iter().map(|&d| q_full[d]).collect();
-            model.sys.solve(&mut qb);
+            let tol = eta * norm(&qb);
+            linear_solve(model, &mut qb, tol, o, true, summary)?;
             let fi = model.sys.free_map[c].expect("controlled dof is free");
             let a_c = du[c];
             let b_c = qb[fi];
@@ -658,23 +697,20 @@ fn newton_increment(
             let g = |r: &[f64]| -> f64 { free.iter().map(|&d| du[d] * r[d]).sum() };
             let g0 = g(&ev.residual);
             if g0 < 0.0 {
+                let t2 = Instant::now();
                 for _ in 0..4 {
                     let trial: Vec<f64> = u.iter().zip(&du).map(|(a, b)| a + s * b).collect();
-                    let gs = match model.evaluate(&trial, &loads_at(lambda), false, o.symmetric_pressure_stiffness) {
-                        Some(mut e) => {
-                            if let Some((d, dt, c0, c1)) = mass_terms {
-                                add_inertia(model, &mut e, &trial, u0, kin, d, dt, c0, c1, false);
-                            }
-                            g(&e.residual)
-                        }
-                        None => f64::INFINITY,
-                    };
+                    let e = evaluate_at(model, &trial, lambda, false);
+                    let gs = e.as_ref().map_or(f64::INFINITY, |e| g(&e.residual));
                     if gs.abs() <= 0.8 * g0.abs() {
+                        // The accepted point's residual is the next iteration's.
+                        pending = e;
                         break;
                     }
                     let next = if gs.is_finite() { s * g0 / (g0 - gs) } else { 0.5 * s };
                     s = if next.is_finite() { next.clamp(0.1, 1.0) } else { 0.5 * s };
                 }
+                summary.assembly_seconds += t2.elapsed().as_secs_f64();
             }
         }
         for (a, b) in u.iter_mut().zip(&du) {
@@ -685,6 +721,52 @@ fn newton_increment(
     }
     Err(format!("no convergence in {} iterations (residuals {:?})", o.max_iterations, residuals.last()))
 }
+
+/// Solves the Newton system in place: with the stored factor (direct modes), or by GMRES preconditioned with
+/// it (`TangentUpdate::Krylov`), refactorising the symmetric part when the stored factor is stale and, if even a
+/// fresh one is not enough, falling back to LU.
+fn linear_solve(
+    model: &mut Model,
+    b: &mut [f64],
+    abs_tol: f64,
+    o: &NlOptions,
+    fresh: bool,
+    summary: &mut NlSummary,
+) -> Result<(), String> {
+    let TangentUpdate::Krylov { refactor_after } = o.tangent else {
+        model.sys.solve(b);
+        return Ok(());
+    };
+    let b0 = b.to_vec();
+    let limit = 4 * refactor_after.max(10);
+    let (its, ok) = model.sys.solve_krylov(b, abs_tol, KRYLOV_RESTART, limit);
+    summary.krylov_iterations += its;
+    if ok {
+        if its > refactor_after {
+            model.sys.refactor_due = true;
+        }
+        return Ok(());
+    }
+    if !fresh {
+        model.sys.factor_symmetric_part().map_err(|e| format!("factorisation failed: {e}"))?;
+        summary.factorisations += 1;
+        b.copy_from_slice(&b0);
+        let (its, ok) = model.sys.solve_krylov(b, abs_tol, KRYLOV_RESTART, limit);
+        summary.krylov_iterations += its;
+        if ok {
+            return Ok(());
+        }
+    }
+    // The symmetric part is no preconditioner for this tangent (e.g. a dominant load stiffness): exact LU.
+    model.sys.factor_lu().map_err(|e| format!("factorisation failed: {e}"))?;
+    summary.factorisations += 1;
+    b.copy_from_slice(&b0);
+    model.sys.solve(b);
+    Ok(())
+}
+
+/// GMRES restart length (Krylov basis vectors kept).
+const KRYLOV_RESTART: usize = 40;
 
 fn add(a: &LoadState, d: &LoadState) -> LoadState {
     a.clone().plus(d)
@@ -767,6 +849,37 @@ mod tests {
         }
         p.pressures.push(PressureSet { facets: bottom, follower: true });
         p
+    }
+
+    /// The Krylov mode (exact tangent, GMRES preconditioned with a reused factor of its symmetric part) converges
+    /// to the same solution as full Newton with LU, in the same number of Newton iterations give or take one
+    /// per increment (the step is exact to the forcing term), with fewer factorisations.
+    #[test]
+    fn krylov_matches_lu() {
+        for p2 in [false, true] {
+            let p = problem(p2);
+            let mut st = NlStep::static_step(&p, 0.25);
+            st.pressures = vec![0.02];
+            let run = |tangent| {
+                let o = NlOptions { tangent, ..Default::default() };
+                solve_nonlinear::<std::io::Error, _>(&p, std::slice::from_ref(&st), &o, |_| Ok(())).unwrap()
+            };
+            let lu = run(TangentUpdate::Full);
+            let kr = run(TangentUpdate::Krylov { refactor_after: 8 });
+            let umax = lu.displacement.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            assert!(umax > 0.1, "p2 {p2}: the load deforms the bar ({umax})");
+            let diff = lu.displacement.iter().zip(&kr.displacement).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            assert!(diff <= 1e-8 * umax, "p2 {p2}: Krylov vs LU {diff:e} (|u| {umax})");
+            let its = |s: &NlSummary| s.iterations.iter().map(|x| x.1).sum::<usize>();
+            assert!(
+                its(&kr) <= its(&lu) + lu.iterations.len(),
+                "p2 {p2}: {} vs {} Newton iterations",
+                its(&kr),
+                its(&lu)
+            );
+            assert!(kr.factorisations < lu.factorisations, "p2 {p2}: {} vs {}", kr.factorisations, lu.factorisations);
+            assert!(kr.krylov_iterations >= its(&kr) - kr.iterations.len());
+        }
     }
 
     /// The assembled tangent (unsymmetric pressure stiffness) against central differences of the residual, and
