@@ -256,7 +256,7 @@ fn calculix_errors_are_coded_and_features_declared() {
         other => panic!("{other:?}"),
     };
     export(&scene, &environment(), dir.path()).unwrap();
-    let (deck, _) = msml_abaqus::read_deck(&dir.path().join("block_block_ccx.inp")).unwrap();
+    let (deck, _) = msml_abaqus::read_deck(&dir.path().join("block_bar_ccx.inp")).unwrap();
     assert!(deck.steps[0].nlgeom);
     let (c10, d1) = deck.materials["TISSUE"].neo_hooke.unwrap();
     let (mu, k) = (e / (2.0 * (1.0 + nu)), e / (3.0 * (1.0 - 2.0 * nu)));
