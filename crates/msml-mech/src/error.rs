@@ -4,7 +4,7 @@ use msml_core::{Code, Coded, OperatorError};
 
 use crate::model::Loc;
 
-/// A scene that does not make a valid mechanical model (codes E701–E799).
+/// A scene that does not make a valid mechanical model (codes E701–E713, in msml-mech's block of the registry).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{loc}: {message}")]
 pub struct MechError {
